@@ -1,1 +1,25 @@
-//! subtrace
+//! subtrace: the command-line front end of the subtrace workspace, as a library so that
+//! `xtask` and the end-to-end tests can drive it in-process.
+//!
+//! # The map
+//!
+//! | module | owns |
+//! |---|---|
+//! | [`cli`] | the `subtrace` command line (clap), one file per subcommand |
+//! | [`mesh_input`] | reading a mesh file and building its half-edge mesh, with the report |
+//! | [`exit`] | exit codes and the error type that carries one |
+//!
+//! # Example
+//!
+//! ```
+//! use subtrace::mesh_input::load_mesh;
+//! let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/meshes/cube.obj");
+//! let loaded = load_mesh(&path, &Default::default())?;
+//! assert_eq!(loaded.mesh.num_faces(), 12);
+//! # Ok::<(), subtrace::exit::CliError>(())
+//! ```
+#![warn(missing_docs)]
+
+pub mod cli;
+pub mod exit;
+pub mod mesh_input;

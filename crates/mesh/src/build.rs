@@ -22,7 +22,7 @@ use std::collections::HashMap;
 use glam::DVec3;
 
 use crate::error::MeshError;
-use crate::half_edge::HalfEdgeMesh;
+use crate::half_edge::{HalfEdgeMesh, next_he, prev_he};
 use crate::ids::INVALID;
 
 /// Options of [`HalfEdgeMesh::build`].
@@ -137,16 +137,6 @@ impl Buckets {
     fn get(&self, k: usize) -> &[u32] {
         &self.items[self.start[k] as usize..self.start[k + 1] as usize]
     }
-}
-
-#[inline]
-fn next3(h: usize) -> usize {
-    if h % 3 == 2 { h - 2 } else { h + 1 }
-}
-
-#[inline]
-fn prev3(h: usize) -> usize {
-    if h % 3 == 0 { h + 2 } else { h - 1 }
 }
 
 impl HalfEdgeMesh {
@@ -283,7 +273,8 @@ impl HalfEdgeMesh {
                 out_positions.push(DVec3::from_array(*p));
             }
         }
-        report.unreferenced_vertices = positions.len() - report.welded_vertices - out_positions.len();
+        report.unreferenced_vertices =
+            positions.len() - report.welded_vertices - out_positions.len();
         report.vertex_map = canon
             .iter()
             .map(|&c| (new_id[c as usize] != INVALID).then_some(new_id[c as usize]))
@@ -324,8 +315,8 @@ impl HalfEdgeMesh {
 /// Pairs half-edges over the same undirected edge. Returns the partner of every half-edge
 /// (`INVALID` if none); counts non-manifold edges and detached sides in `report`.
 fn pair_undirected(n: usize, corners: &[u32], report: &mut BuildReport) -> Vec<u32> {
-    let lo = |h: usize| corners[h].min(corners[next3(h)]);
-    let hi = |h: usize| corners[h].max(corners[next3(h)]);
+    let lo = |h: usize| corners[h].min(corners[next_he(h)]);
+    let hi = |h: usize| corners[h].max(corners[next_he(h)]);
     let by_lo = Buckets::new(n, corners.len(), |h| Some(lo(h)));
     let mut adj = vec![INVALID; corners.len()];
     let mut group: Vec<u32> = Vec::new();
@@ -412,7 +403,12 @@ fn orient(corners: &[u32], adj: &[u32], face_map: &[u32]) -> Result<Option<Vec<b
 }
 
 /// Gives every fan of faces around a vertex beyond the first its own copy of the vertex.
-fn split_fans(positions: &mut Vec<DVec3>, corners: &mut [u32], twins: &[u32], report: &mut BuildReport) {
+fn split_fans(
+    positions: &mut Vec<DVec3>,
+    corners: &mut [u32],
+    twins: &[u32],
+    report: &mut BuildReport,
+) {
     let mut visited = vec![false; corners.len()];
     let mut owned = vec![false; positions.len()];
     let mut split = vec![false; positions.len()];
@@ -429,7 +425,7 @@ fn split_fans(positions: &mut Vec<DVec3>, corners: &mut [u32], twins: &[u32], re
             if t == INVALID {
                 break;
             }
-            let cw = next3(t as usize);
+            let cw = next_he(t as usize);
             if cw == h0 {
                 break;
             }
@@ -441,7 +437,7 @@ fn split_fans(positions: &mut Vec<DVec3>, corners: &mut [u32], twins: &[u32], re
         loop {
             fan.push(h);
             visited[h] = true;
-            let t = twins[prev3(h)];
+            let t = twins[prev_he(h)];
             if t == INVALID || t as usize == start {
                 break;
             }
@@ -508,7 +504,13 @@ mod tests {
 
     #[test]
     fn clean_meshes_build_unchanged() {
-        for s in [fx::tetrahedron(), fx::cube(), fx::icosahedron(), fx::torus(8, 5), fx::grid(3, 2)] {
+        for s in [
+            fx::tetrahedron(),
+            fx::cube(),
+            fx::icosahedron(),
+            fx::torus(8, 5),
+            fx::grid(3, 2),
+        ] {
             let (m, r) = build(&s);
             assert!(r.is_clean(), "{r:?}");
             assert_eq!(m.triangles().collect::<Vec<_>>(), s.triangles);
@@ -535,15 +537,26 @@ mod tests {
     #[test]
     fn mobius_strip_is_an_error_naming_a_face() {
         let s = fx::mobius(10);
-        let err = HalfEdgeMesh::build(&s.positions, &s.triangles, &BuildOptions::default()).unwrap_err();
-        assert!(matches!(err, MeshError::NonOrientable { face } if face < 20), "{err}");
+        let err =
+            HalfEdgeMesh::build(&s.positions, &s.triangles, &BuildOptions::default()).unwrap_err();
+        assert!(
+            matches!(err, MeshError::NonOrientable { face } if face < 20),
+            "{err}"
+        );
     }
 
     #[test]
     fn bow_tie_vertex_is_split() {
         // Two triangles touching at vertex 0 only.
-        let p = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [-1.0, -1.0, 0.0]];
-        let (m, r) = HalfEdgeMesh::build(&p, &[[0, 1, 2], [0, 3, 4]], &BuildOptions::default()).unwrap();
+        let p = [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [-1.0, 0.0, 0.0],
+            [-1.0, -1.0, 0.0],
+        ];
+        let (m, r) =
+            HalfEdgeMesh::build(&p, &[[0, 1, 2], [0, 3, 4]], &BuildOptions::default()).unwrap();
         assert_eq!((r.split_vertices, r.vertices_added_by_splits), (1, 1));
         assert_eq!(m.num_vertices(), 6);
         assert_eq!(m.position(VertexId(5)), DVec3::ZERO);
@@ -552,7 +565,13 @@ mod tests {
 
     #[test]
     fn third_face_on_an_edge_is_detached() {
-        let p = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.5, 1.0, 0.0], [0.5, -1.0, 0.0], [0.5, 0.0, 1.0]];
+        let p = [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.5, 1.0, 0.0],
+            [0.5, -1.0, 0.0],
+            [0.5, 0.0, 1.0],
+        ];
         let t = [[0, 1, 2], [1, 0, 3], [0, 1, 4]];
         let (m, r) = HalfEdgeMesh::build(&p, &t, &BuildOptions::default()).unwrap();
         assert_eq!((r.non_manifold_edges, r.detached_face_sides), (1, 1));
@@ -568,19 +587,33 @@ mod tests {
         t.push([2, 1, 0]); // duplicate, other winding
         t.push([1, 1, 2]); // degenerate
         let (m, r) = HalfEdgeMesh::build(&s.positions, &t, &BuildOptions::default()).unwrap();
-        assert_eq!((r.duplicate_faces, r.degenerate_faces, m.num_faces()), (1, 1, 4));
+        assert_eq!(
+            (r.duplicate_faces, r.degenerate_faces, m.num_faces()),
+            (1, 1, 4)
+        );
         assert_eq!(r.face_map, vec![0, 1, 2, 3]);
     }
 
     #[test]
     fn zero_area_faces_are_dropped_only_when_asked() {
-        let p = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+        let p = [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [2.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+        ];
         let t = [[0, 1, 2], [0, 1, 3]];
         let (m, _) = HalfEdgeMesh::build(&p, &t, &BuildOptions::default()).unwrap();
         assert_eq!(m.num_faces(), 2);
-        let o = BuildOptions { drop_zero_area: true, ..BuildOptions::default() };
+        let o = BuildOptions {
+            drop_zero_area: true,
+            ..BuildOptions::default()
+        };
         let (m, r) = HalfEdgeMesh::build(&p, &t, &o).unwrap();
-        assert_eq!((m.num_faces(), r.zero_area_faces, r.unreferenced_vertices), (1, 1, 1));
+        assert_eq!(
+            (m.num_faces(), r.zero_area_faces, r.unreferenced_vertices),
+            (1, 1, 1)
+        );
         assert_eq!(r.vertex_map, vec![Some(0), Some(1), None, Some(2)]);
     }
 
@@ -594,7 +627,11 @@ mod tests {
         let p = [[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
         assert!(matches!(
             HalfEdgeMesh::build(&p, &[[0, 1, 2], [0, 1, 3]], &BuildOptions::default()),
-            Err(MeshError::IndexOutOfRange { face: 1, index: 3, .. })
+            Err(MeshError::IndexOutOfRange {
+                face: 1,
+                index: 3,
+                ..
+            })
         ));
         let (m, _) = HalfEdgeMesh::build(&p, &[], &BuildOptions::default()).unwrap();
         assert_eq!((m.num_vertices(), m.num_faces()), (0, 0));

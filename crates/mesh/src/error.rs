@@ -25,7 +25,9 @@ pub enum MeshError {
         vertex_count: usize,
     },
     /// A connected component cannot be oriented consistently (a Möbius strip, say).
-    #[error("the mesh is not orientable: face {face} closes a loop that reverses orientation (a Möbius strip or similar)")]
+    #[error(
+        "the mesh is not orientable: face {face} closes a loop that reverses orientation (a Möbius strip or similar)"
+    )]
     NonOrientable {
         /// An input face where the contradiction was found.
         face: usize,

@@ -32,14 +32,26 @@ pub struct HalfEdgeMesh {
     pub(crate) edges: Vec<u32>,
 }
 
+/// The next half-edge in the same face: index arithmetic of the layout.
+#[inline]
+pub(crate) fn next_he(h: usize) -> usize {
+    if h % 3 == 2 { h - 2 } else { h + 1 }
+}
+
+/// The previous half-edge in the same face.
+#[inline]
+pub(crate) fn prev_he(h: usize) -> usize {
+    if h.is_multiple_of(3) { h + 2 } else { h - 1 }
+}
+
 #[inline]
 fn next_index(h: u32) -> u32 {
-    if h % 3 == 2 { h - 2 } else { h + 1 }
+    next_he(h as usize) as u32
 }
 
 #[inline]
 fn prev_index(h: u32) -> u32 {
-    if h % 3 == 0 { h + 2 } else { h - 1 }
+    prev_he(h as usize) as u32
 }
 
 impl HalfEdgeMesh {
@@ -63,14 +75,20 @@ impl HalfEdgeMesh {
     ) -> Self {
         assert_eq!(twins.len(), 3 * triangles.len(), "one twin per half-edge");
         let corners: Vec<u32> = triangles.iter().flatten().copied().collect();
-        let twins = twins.into_iter().map(|t| t.map_or(INVALID, |t| t.0)).collect();
+        let twins = twins
+            .into_iter()
+            .map(|t| t.map_or(INVALID, |t| t.0))
+            .collect();
         Self::from_raw(positions, corners, twins)
     }
 
     /// As [`HalfEdgeMesh::from_connectivity`], on the flat arrays (`INVALID` for no twin).
     pub(crate) fn from_raw(positions: Vec<DVec3>, corners: Vec<u32>, twins: Vec<u32>) -> Self {
         let n = positions.len();
-        assert!(corners.iter().all(|&v| (v as usize) < n), "corner out of range");
+        assert!(
+            corners.iter().all(|&v| (v as usize) < n),
+            "corner out of range"
+        );
         let mut outgoing = vec![INVALID; n];
         for (h, &v) in corners.iter().enumerate() {
             let slot = &mut outgoing[v as usize];
@@ -141,7 +159,11 @@ impl HalfEdgeMesh {
     ///
     /// If the count differs from [`HalfEdgeMesh::num_vertices`].
     pub fn set_positions(&mut self, positions: Vec<DVec3>) {
-        assert_eq!(positions.len(), self.positions.len(), "one position per vertex");
+        assert_eq!(
+            positions.len(),
+            self.positions.len(),
+            "one position per vertex"
+        );
         self.positions = positions;
     }
 
@@ -393,7 +415,11 @@ impl Iterator for OneRing<'_> {
 
 /// Numbers the undirected edges in `(min, max)` order by a counting sort on the smaller end
 /// and a sort of each (small) bucket on the larger end. Returns `(edge_of, edges)`.
-pub(crate) fn number_edges(num_vertices: usize, corners: &[u32], twins: &[u32]) -> (Vec<u32>, Vec<u32>) {
+pub(crate) fn number_edges(
+    num_vertices: usize,
+    corners: &[u32],
+    twins: &[u32],
+) -> (Vec<u32>, Vec<u32>) {
     let is_rep = |h: usize| twins[h] == INVALID || (h as u32) < twins[h];
     let ends = |h: usize| {
         let (a, b) = (corners[h], corners[next_index(h as u32) as usize]);
@@ -455,12 +481,19 @@ mod tests {
     #[test]
     fn one_ring_of_a_boundary_vertex_starts_and_ends_on_the_boundary() {
         // Fan of two triangles around vertex 0: (0,1,2), (0,2,3).
-        let m = fixtures::build(&[[0.0; 3], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]], &[[0, 1, 2], [0, 2, 3]]);
+        let m = fixtures::build(
+            &[[0.0; 3], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]],
+            &[[0, 1, 2], [0, 2, 3]],
+        );
         let ring: Vec<u32> = m.one_ring(VertexId(0)).map(|v| v.0).collect();
         assert_eq!(ring, vec![1, 2, 3]);
         assert_eq!(m.valence(VertexId(0)), 3);
         assert!(m.is_boundary_vertex(VertexId(0)));
-        let e = m.edges().map(|e| m.edge_vertices(e)).map(|(a, b)| (a.0, b.0)).collect::<Vec<_>>();
+        let e = m
+            .edges()
+            .map(|e| m.edge_vertices(e))
+            .map(|(a, b)| (a.0, b.0))
+            .collect::<Vec<_>>();
         assert_eq!(e, vec![(0, 1), (0, 2), (0, 3), (1, 2), (2, 3)]);
         assert!(!m.is_boundary_edge(EdgeId(1)));
         assert!(m.is_boundary_edge(EdgeId(0)));

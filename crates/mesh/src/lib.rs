@@ -59,7 +59,9 @@ pub(crate) mod fixtures {
     use crate::{BuildOptions, HalfEdgeMesh};
 
     pub fn build(p: &[[f64; 3]], t: &[[u32; 3]]) -> HalfEdgeMesh {
-        HalfEdgeMesh::build(p, t, &BuildOptions::default()).expect("fixture builds").0
+        HalfEdgeMesh::build(p, t, &BuildOptions::default())
+            .expect("fixture builds")
+            .0
     }
 
     pub fn tetrahedron() -> HalfEdgeMesh {

@@ -88,11 +88,15 @@ impl HalfEdgeMesh {
                 }
             }
             faces.sort_unstable();
-            comps.push(Component { faces, vertices: 0, edges: 0, boundary_loops: 0 });
+            comps.push(Component {
+                faces,
+                vertices: 0,
+                edges: 0,
+                boundary_loops: 0,
+            });
         }
-        let comp_of_vertex = |v: crate::VertexId| {
-            self.outgoing(v).map(|h| label[self.face(h).idx()] as usize)
-        };
+        let comp_of_vertex =
+            |v: crate::VertexId| self.outgoing(v).map(|h| label[self.face(h).idx()] as usize);
         for v in self.vertices() {
             if let Some(c) = comp_of_vertex(v) {
                 comps[c].vertices += 1;
@@ -124,7 +128,9 @@ mod tests {
     use subtrace_fixtures as fx;
 
     fn build(s: &fx::Soup) -> HalfEdgeMesh {
-        HalfEdgeMesh::build(&s.positions, &s.triangles, &BuildOptions::default()).unwrap().0
+        HalfEdgeMesh::build(&s.positions, &s.triangles, &BuildOptions::default())
+            .unwrap()
+            .0
     }
 
     #[test]
@@ -132,7 +138,14 @@ mod tests {
         let t = build(&fx::torus(10, 6));
         let c = t.components();
         assert_eq!(c.len(), 1);
-        assert_eq!((c[0].euler_characteristic(), c[0].genus(), c[0].boundary_loops), (0, 1, 0));
+        assert_eq!(
+            (
+                c[0].euler_characteristic(),
+                c[0].genus(),
+                c[0].boundary_loops
+            ),
+            (0, 1, 0)
+        );
         let g = build(&fx::grid(4, 4));
         let loops = g.boundary_loops();
         assert_eq!(loops.len(), 1);
@@ -153,7 +166,9 @@ mod tests {
         p.extend(b.positions.iter().map(|q| [q[0] + 10.0, q[1], q[2]]));
         let mut t = a.triangles.clone();
         t.extend(b.triangles.iter().map(|f| f.map(|i| i + off)));
-        let m = HalfEdgeMesh::build(&p, &t, &BuildOptions::default()).unwrap().0;
+        let m = HalfEdgeMesh::build(&p, &t, &BuildOptions::default())
+            .unwrap()
+            .0;
         let c = m.components();
         assert_eq!(c.iter().map(|c| c.genus()).collect::<Vec<_>>(), vec![0, 1]);
         assert_eq!(m.euler_characteristic(), 2);

@@ -1,6 +1,6 @@
 //! `validate()`: checks every invariant of the half-edge arrays and says what broke.
 
-use crate::half_edge::HalfEdgeMesh;
+use crate::half_edge::{HalfEdgeMesh, next_he, prev_he};
 use crate::ids::INVALID;
 
 /// The first broken invariant [`HalfEdgeMesh::validate`] found.
@@ -24,7 +24,9 @@ pub enum ValidationError {
         face: u32,
     },
     /// `twin(twin(h)) != h`, or the twin is out of range or in the same face.
-    #[error("half-edge {half_edge}: its twin {twin} does not point back (or lies in the same face)")]
+    #[error(
+        "half-edge {half_edge}: its twin {twin} does not point back (or lies in the same face)"
+    )]
     TwinNotSymmetric {
         /// The half-edge.
         half_edge: u32,
@@ -33,7 +35,9 @@ pub enum ValidationError {
     },
     /// A half-edge and its twin do not run between the same two vertices in opposite
     /// directions.
-    #[error("half-edge {half_edge} and its twin {twin} do not join the same vertices in opposite directions")]
+    #[error(
+        "half-edge {half_edge} and its twin {twin} do not join the same vertices in opposite directions"
+    )]
     TwinEndsDisagree {
         /// The half-edge.
         half_edge: u32,
@@ -50,7 +54,9 @@ pub enum ValidationError {
         why: &'static str,
     },
     /// The faces around a vertex form more than one fan.
-    #[error("vertex {vertex} is not manifold: its fan from the outgoing half-edge reaches {reached} of its {total} half-edges")]
+    #[error(
+        "vertex {vertex} is not manifold: its fan from the outgoing half-edge reaches {reached} of its {total} half-edges"
+    )]
     NonManifoldVertex {
         /// The vertex.
         vertex: u32,
@@ -83,7 +89,11 @@ impl HalfEdgeMesh {
     pub fn validate(&self) -> Result<(), ValidationError> {
         let nh = self.corners.len();
         let nv = self.positions.len();
-        if nh % 3 != 0 || self.twins.len() != nh || self.edge_of.len() != nh || self.outgoing.len() != nv {
+        if !nh.is_multiple_of(3)
+            || self.twins.len() != nh
+            || self.edge_of.len() != nh
+            || self.outgoing.len() != nv
+        {
             return Err(ValidationError::Sizes(format!(
                 "{} corners, {} twins, {} edge ids, {} outgoing for {} vertices",
                 nh,
@@ -93,11 +103,12 @@ impl HalfEdgeMesh {
                 nv
             )));
         }
-        let next = |h: usize| if h % 3 == 2 { h - 2 } else { h + 1 };
-        let prev = |h: usize| if h % 3 == 0 { h + 2 } else { h - 1 };
         for (h, &v) in self.corners.iter().enumerate() {
             if v as usize >= nv {
-                return Err(ValidationError::CornerOutOfRange { half_edge: h as u32, vertex: v });
+                return Err(ValidationError::CornerOutOfRange {
+                    half_edge: h as u32,
+                    vertex: v,
+                });
             }
         }
         for f in 0..nh / 3 {
@@ -117,15 +128,28 @@ impl HalfEdgeMesh {
             }
             let tu = t as usize;
             if tu >= nh || self.twins[tu] != h as u32 || tu / 3 == h / 3 {
-                return Err(ValidationError::TwinNotSymmetric { half_edge: h as u32, twin: t });
+                return Err(ValidationError::TwinNotSymmetric {
+                    half_edge: h as u32,
+                    twin: t,
+                });
             }
-            if self.corners[tu] != self.corners[next(h)] || self.corners[next(tu)] != self.corners[h] {
-                return Err(ValidationError::TwinEndsDisagree { half_edge: h as u32, twin: t });
+            if self.corners[tu] != self.corners[next_he(h)]
+                || self.corners[next_he(tu)] != self.corners[h]
+            {
+                return Err(ValidationError::TwinEndsDisagree {
+                    half_edge: h as u32,
+                    twin: t,
+                });
             }
         }
         for v in 0..nv {
             let o = self.outgoing[v];
-            let bad = |why| Err(ValidationError::BadOutgoing { vertex: v as u32, why });
+            let bad = |why| {
+                Err(ValidationError::BadOutgoing {
+                    vertex: v as u32,
+                    why,
+                })
+            };
             if o == INVALID {
                 if per_vertex[v] > 0 {
                     return bad("missing on a used vertex");
@@ -136,7 +160,11 @@ impl HalfEdgeMesh {
                 return bad("does not start at the vertex");
             }
             if boundary_out[v] > 1 {
-                return Err(ValidationError::NonManifoldVertex { vertex: v as u32, reached: 0, total: per_vertex[v] });
+                return Err(ValidationError::NonManifoldVertex {
+                    vertex: v as u32,
+                    reached: 0,
+                    total: per_vertex[v],
+                });
             }
             if boundary_out[v] == 1 && self.twins[o as usize] != INVALID {
                 return bad("a boundary vertex must store its boundary half-edge");
@@ -149,19 +177,28 @@ impl HalfEdgeMesh {
                 if reached > per_vertex[v] {
                     break;
                 }
-                let t = self.twins[prev(h)];
+                let t = self.twins[prev_he(h)];
                 if t == INVALID || t == o {
                     break;
                 }
                 h = t as usize;
             }
             if reached != per_vertex[v] {
-                return Err(ValidationError::NonManifoldVertex { vertex: v as u32, reached, total: per_vertex[v] });
+                return Err(ValidationError::NonManifoldVertex {
+                    vertex: v as u32,
+                    reached,
+                    total: per_vertex[v],
+                });
             }
         }
         let mut last: Option<(u32, u32)> = None;
         for (e, &h) in self.edges.iter().enumerate() {
-            let bad = |why| Err(ValidationError::BadEdge { edge: e as u32, why });
+            let bad = |why| {
+                Err(ValidationError::BadEdge {
+                    edge: e as u32,
+                    why,
+                })
+            };
             let hu = h as usize;
             if hu >= nh {
                 return bad("representative half-edge out of range");
@@ -173,7 +210,7 @@ impl HalfEdgeMesh {
             if t != INVALID && (t < h || self.edge_of[t as usize] != e as u32) {
                 return bad("the twin of its representative is not the higher-numbered half of it");
             }
-            let (a, b) = (self.corners[hu], self.corners[next(hu)]);
+            let (a, b) = (self.corners[hu], self.corners[next_he(hu)]);
             let key = (a.min(b), a.max(b));
             if last.is_some_and(|l| l >= key) {
                 return bad("edges are not in strictly increasing (min, max) order");
@@ -183,11 +220,17 @@ impl HalfEdgeMesh {
         for h in 0..nh {
             let e = self.edge_of[h];
             if e as usize >= self.edges.len() {
-                return Err(ValidationError::BadEdge { edge: e, why: "a half-edge has no edge" });
+                return Err(ValidationError::BadEdge {
+                    edge: e,
+                    why: "a half-edge has no edge",
+                });
             }
             let rep = self.edges[e as usize];
             if rep != h as u32 && self.twins[rep as usize] != h as u32 {
-                return Err(ValidationError::BadEdge { edge: e, why: "a half-edge is numbered with an edge it is not part of" });
+                return Err(ValidationError::BadEdge {
+                    edge: e,
+                    why: "a half-edge is numbered with an edge it is not part of",
+                });
             }
         }
         Ok(())
@@ -202,7 +245,9 @@ mod tests {
 
     fn cube() -> HalfEdgeMesh {
         let s = fx::cube();
-        HalfEdgeMesh::build(&s.positions, &s.triangles, &BuildOptions::default()).unwrap().0
+        HalfEdgeMesh::build(&s.positions, &s.triangles, &BuildOptions::default())
+            .unwrap()
+            .0
     }
 
     #[test]
@@ -212,15 +257,24 @@ mod tests {
 
         let mut b = m.clone();
         b.twins[0] = b.twins[1];
-        assert!(matches!(b.validate(), Err(ValidationError::TwinNotSymmetric { .. })));
+        assert!(matches!(
+            b.validate(),
+            Err(ValidationError::TwinNotSymmetric { .. })
+        ));
 
         let mut b = m.clone();
         b.corners[0] = b.corners[1];
-        assert!(matches!(b.validate(), Err(ValidationError::DegenerateFace { face: 0 })));
+        assert!(matches!(
+            b.validate(),
+            Err(ValidationError::DegenerateFace { face: 0 })
+        ));
 
         let mut b = m.clone();
         b.outgoing[3] = b.outgoing[4];
-        assert!(matches!(b.validate(), Err(ValidationError::BadOutgoing { vertex: 3, .. })));
+        assert!(matches!(
+            b.validate(),
+            Err(ValidationError::BadOutgoing { vertex: 3, .. })
+        ));
 
         let mut b = m.clone();
         b.edges.swap(0, 1);
@@ -228,7 +282,10 @@ mod tests {
 
         let mut b = m.clone();
         b.corners[0] = 99;
-        assert!(matches!(b.validate(), Err(ValidationError::CornerOutOfRange { .. })));
+        assert!(matches!(
+            b.validate(),
+            Err(ValidationError::CornerOutOfRange { .. })
+        ));
 
         let mut b = m.clone();
         // Swap the twins of two pairs so ends disagree but symmetry holds.

@@ -80,10 +80,19 @@ impl fmt::Display for ReadErrorKind {
             Self::UnknownFormat => write!(f, "unknown mesh format: expected a .obj or .ply file"),
             Self::NotText(what) => write!(f, "not a text file: found {what}"),
             Self::Expected(what) => write!(f, "expected {what}"),
-            Self::NonFinite(tok) => write!(f, "non-finite coordinate '{tok}': coordinates must be finite numbers"),
-            Self::ZeroIndex => write!(f, "vertex index 0: OBJ indices start at 1 (or count back from -1)"),
+            Self::NonFinite(tok) => write!(
+                f,
+                "non-finite coordinate '{tok}': coordinates must be finite numbers"
+            ),
+            Self::ZeroIndex => write!(
+                f,
+                "vertex index 0: OBJ indices start at 1 (or count back from -1)"
+            ),
             Self::IndexOutOfRange { index, count } => {
-                write!(f, "vertex index {index} is out of range: the file has {count} vertices")
+                write!(
+                    f,
+                    "vertex index {index} is out of range: the file has {count} vertices"
+                )
             }
             Self::Header(what) => write!(f, "bad PLY header: {what}"),
             Self::Binary(what) => write!(f, "bad binary PLY data: {what}"),
@@ -106,11 +115,19 @@ pub struct ReadError {
 
 impl ReadError {
     pub(crate) fn at_line(path: &Path, line: usize, kind: ReadErrorKind) -> Self {
-        Self { path: path.to_path_buf(), line: Some(line), kind }
+        Self {
+            path: path.to_path_buf(),
+            line: Some(line),
+            kind,
+        }
     }
 
     pub(crate) fn whole_file(path: &Path, kind: ReadErrorKind) -> Self {
-        Self { path: path.to_path_buf(), line: None, kind }
+        Self {
+            path: path.to_path_buf(),
+            line: None,
+            kind,
+        }
     }
 }
 
@@ -133,8 +150,8 @@ impl std::error::Error for ReadError {}
 pub fn read_mesh(path: &Path) -> Result<TriangleSoup, ReadError> {
     let format = MeshFormat::from_path(path)
         .ok_or_else(|| ReadError::whole_file(path, ReadErrorKind::UnknownFormat))?;
-    let bytes =
-        std::fs::read(path).map_err(|e| ReadError::whole_file(path, ReadErrorKind::Io(e.to_string())))?;
+    let bytes = std::fs::read(path)
+        .map_err(|e| ReadError::whole_file(path, ReadErrorKind::Io(e.to_string())))?;
     match format {
         MeshFormat::Obj => parse_obj(&bytes, path),
         MeshFormat::Ply => parse_ply(&bytes, path),
@@ -157,7 +174,10 @@ pub fn write_mesh(
     let format = MeshFormat::from_path(path).ok_or_else(|| {
         std::io::Error::new(
             std::io::ErrorKind::InvalidInput,
-            format!("{}: unknown mesh format: expected a .obj or .ply file", path.display()),
+            format!(
+                "{}: unknown mesh format: expected a .obj or .ply file",
+                path.display()
+            ),
         )
     })?;
     let file = std::fs::File::create(path)?;

@@ -16,9 +16,39 @@ use crate::soup::TriangleSoup;
 
 /// Statements that are valid OBJ but carry nothing a triangle mesh needs.
 const IGNORED: &[&str] = &[
-    "vt", "vn", "vp", "g", "o", "s", "usemtl", "mtllib", "l", "p", "cstype", "deg", "bmat",
-    "step", "curv", "curv2", "surf", "parm", "trim", "hole", "scrv", "sp", "end", "con", "mg",
-    "bevel", "c_interp", "d_interp", "lod", "shadow_obj", "trace_obj", "ctech", "stech",
+    "vt",
+    "vn",
+    "vp",
+    "g",
+    "o",
+    "s",
+    "usemtl",
+    "mtllib",
+    "l",
+    "p",
+    "cstype",
+    "deg",
+    "bmat",
+    "step",
+    "curv",
+    "curv2",
+    "surf",
+    "parm",
+    "trim",
+    "hole",
+    "scrv",
+    "sp",
+    "end",
+    "con",
+    "mg",
+    "bevel",
+    "c_interp",
+    "d_interp",
+    "lod",
+    "shadow_obj",
+    "trace_obj",
+    "ctech",
+    "stech",
 ];
 
 /// Parses OBJ text. `path` is only used in errors.
@@ -36,8 +66,12 @@ pub fn parse_obj(bytes: &[u8], path: &Path) -> Result<TriangleSoup, ReadError> {
         if raw.contains(&0) {
             return Err(err(line_no, ReadErrorKind::NotText("a NUL byte".into())));
         }
-        let text = std::str::from_utf8(raw)
-            .map_err(|_| err(line_no, ReadErrorKind::NotText("bytes that are not UTF-8".into())))?;
+        let text = std::str::from_utf8(raw).map_err(|_| {
+            err(
+                line_no,
+                ReadErrorKind::NotText("bytes that are not UTF-8".into()),
+            )
+        })?;
         let text = text.split('#').next().unwrap_or("").trim();
         let mut tokens = text.split_ascii_whitespace();
         let Some(keyword) = tokens.next() else {
@@ -48,10 +82,16 @@ pub fn parse_obj(bytes: &[u8], path: &Path) -> Result<TriangleSoup, ReadError> {
                 let mut p = [0.0f64; 3];
                 for (k, slot) in p.iter_mut().enumerate() {
                     let tok = tokens.next().ok_or_else(|| {
-                        err(line_no, ReadErrorKind::Expected(format!("3 coordinates after 'v', found {k}")))
+                        err(
+                            line_no,
+                            ReadErrorKind::Expected(format!("3 coordinates after 'v', found {k}")),
+                        )
                     })?;
                     *slot = parse_number(tok).ok_or_else(|| {
-                        err(line_no, ReadErrorKind::Expected(format!("a number, found '{tok}'")))
+                        err(
+                            line_no,
+                            ReadErrorKind::Expected(format!("a number, found '{tok}'")),
+                        )
                     })?;
                     if !slot.is_finite() {
                         return Err(err(line_no, ReadErrorKind::NonFinite(tok.to_string())));
@@ -60,7 +100,10 @@ pub fn parse_obj(bytes: &[u8], path: &Path) -> Result<TriangleSoup, ReadError> {
                 // Optional w or r g b: must be numbers, otherwise ignored.
                 for tok in tokens {
                     parse_number(tok).ok_or_else(|| {
-                        err(line_no, ReadErrorKind::Expected(format!("a number, found '{tok}'")))
+                        err(
+                            line_no,
+                            ReadErrorKind::Expected(format!("a number, found '{tok}'")),
+                        )
                     })?;
                 }
                 positions.push(p);
@@ -70,13 +113,22 @@ pub fn parse_obj(bytes: &[u8], path: &Path) -> Result<TriangleSoup, ReadError> {
                 for tok in tokens {
                     let index_text = tok.split('/').next().unwrap_or("");
                     let index: i64 = index_text.parse().map_err(|_| {
-                        err(line_no, ReadErrorKind::Expected(format!("a vertex index, found '{tok}'")))
+                        err(
+                            line_no,
+                            ReadErrorKind::Expected(format!("a vertex index, found '{tok}'")),
+                        )
                     })?;
                     let resolved = match index {
                         0 => return Err(err(line_no, ReadErrorKind::ZeroIndex)),
                         i if i > 0 => {
                             let i = u32::try_from(i - 1).map_err(|_| {
-                                err(line_no, ReadErrorKind::IndexOutOfRange { index, count: positions.len() })
+                                err(
+                                    line_no,
+                                    ReadErrorKind::IndexOutOfRange {
+                                        index,
+                                        count: positions.len(),
+                                    },
+                                )
                             })?;
                             if max_ref.is_none_or(|(m, _)| i > m) {
                                 max_ref = Some((i, line_no));
@@ -88,7 +140,10 @@ pub fn parse_obj(bytes: &[u8], path: &Path) -> Result<TriangleSoup, ReadError> {
                             if r < 0 {
                                 return Err(err(
                                     line_no,
-                                    ReadErrorKind::IndexOutOfRange { index, count: positions.len() },
+                                    ReadErrorKind::IndexOutOfRange {
+                                        index,
+                                        count: positions.len(),
+                                    },
                                 ));
                             }
                             r as u32
@@ -100,7 +155,9 @@ pub fn parse_obj(bytes: &[u8], path: &Path) -> Result<TriangleSoup, ReadError> {
                 if count < 3 {
                     return Err(err(
                         line_no,
-                        ReadErrorKind::Expected(format!("at least 3 vertices in a face, found {count}")),
+                        ReadErrorKind::Expected(format!(
+                            "at least 3 vertices in a face, found {count}"
+                        )),
                     ));
                 }
                 polys.push((first, count, line_no as u32));
@@ -114,7 +171,10 @@ pub fn parse_obj(bytes: &[u8], path: &Path) -> Result<TriangleSoup, ReadError> {
     {
         return Err(err(
             line,
-            ReadErrorKind::IndexOutOfRange { index: i64::from(m) + 1, count: positions.len() },
+            ReadErrorKind::IndexOutOfRange {
+                index: i64::from(m) + 1,
+                count: positions.len(),
+            },
         ));
     }
     if polys.is_empty() {
@@ -134,7 +194,11 @@ pub fn parse_obj(bytes: &[u8], path: &Path) -> Result<TriangleSoup, ReadError> {
             continue;
         }
         corner_points.clear();
-        corner_points.extend(corners.iter().map(|&i| DVec3::from_array(positions[i as usize])));
+        corner_points.extend(
+            corners
+                .iter()
+                .map(|&i| DVec3::from_array(positions[i as usize])),
+        );
         local.clear();
         match triangulate(&corner_points, &mut local) {
             Triangulated::Delaunay => soup.polygons_triangulated += 1,
@@ -189,7 +253,10 @@ mod tests {
              f 1 2 3\nf 1/1 3/1 4/1\ng part\nf 1/1/1 2/1/1 4/1/1\no obj\nf 2//1 3//1 4//1\nf -4 -3 -2\n",
         )
         .unwrap();
-        assert_eq!(s.triangles, vec![[0, 1, 2], [0, 2, 3], [0, 1, 3], [1, 2, 3], [0, 1, 2]]);
+        assert_eq!(
+            s.triangles,
+            vec![[0, 1, 2], [0, 2, 3], [0, 1, 3], [1, 2, 3], [0, 1, 2]]
+        );
         assert_eq!(s.positions.len(), 4);
     }
 
@@ -197,17 +264,36 @@ mod tests {
     fn quads_are_triangulated_and_counted() {
         let s = parse("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n").unwrap();
         assert_eq!(s.triangles.len(), 2);
-        assert_eq!((s.file_faces, s.polygons_triangulated, s.source_faces.clone()), (1, 1, vec![0, 0]));
+        assert_eq!(
+            (
+                s.file_faces,
+                s.polygons_triangulated,
+                s.source_faces.clone()
+            ),
+            (1, 1, vec![0, 0])
+        );
     }
 
     #[test]
     fn errors_name_the_line() {
         let e = parse("v 0 0 0\nv 1 x 0\n").unwrap_err();
-        assert_eq!((e.line, e.to_string().contains("t.obj:2:")), (Some(2), true), "{e}");
+        assert_eq!(
+            (e.line, e.to_string().contains("t.obj:2:")),
+            (Some(2), true),
+            "{e}"
+        );
         let e = parse("v 0 0 0\nv 1 0 0\nv 0 1 0\n\nf 1 2 0\n").unwrap_err();
-        assert!(matches!(e.kind, ReadErrorKind::ZeroIndex) && e.line == Some(5), "{e}");
+        assert!(
+            matches!(e.kind, ReadErrorKind::ZeroIndex) && e.line == Some(5),
+            "{e}"
+        );
         let e = parse("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n").unwrap_err();
-        assert!(matches!(e.kind, ReadErrorKind::IndexOutOfRange { index: 4, count: 3 }) && e.line == Some(4));
+        assert!(
+            matches!(
+                e.kind,
+                ReadErrorKind::IndexOutOfRange { index: 4, count: 3 }
+            ) && e.line == Some(4)
+        );
         let e = parse("v 0 0 0\nv 1 0 0\nf 1 2\n").unwrap_err();
         assert_eq!(e.line, Some(3));
         let e = parse("v 0 0 nan\n").unwrap_err();
@@ -217,12 +303,19 @@ mod tests {
         let e = parse_obj(b"v 0 0 0\n\xff\xfe\x00garbage", Path::new("g.obj")).unwrap_err();
         assert!(matches!(e.kind, ReadErrorKind::NotText(_)) && e.line == Some(2));
         let e = parse("v 0 0 0\nf -2 1 1\n").unwrap_err();
-        assert!(matches!(e.kind, ReadErrorKind::IndexOutOfRange { index: -2, .. }));
+        assert!(matches!(
+            e.kind,
+            ReadErrorKind::IndexOutOfRange { index: -2, .. }
+        ));
     }
 
     #[test]
     fn written_numbers_read_back_bit_identical() {
-        let p = vec![DVec3::new(0.1, 1.0 / 3.0, -2.5e-300), DVec3::new(1e300, -0.0, 7.0), DVec3::new(f64::MIN_POSITIVE, 1.0, 2.0)];
+        let p = vec![
+            DVec3::new(0.1, 1.0 / 3.0, -2.5e-300),
+            DVec3::new(1e300, -0.0, 7.0),
+            DVec3::new(f64::MIN_POSITIVE, 1.0, 2.0),
+        ];
         let mut buf = Vec::new();
         write_obj(&mut buf, &p, [[0u32, 1, 2]].into_iter(), "test").unwrap();
         let s = parse_obj(&buf, Path::new("w.obj")).unwrap();

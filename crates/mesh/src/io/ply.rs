@@ -8,8 +8,8 @@ use std::path::Path;
 use glam::DVec3;
 use ply_rs_bw::parser::{Parser, Reader};
 use ply_rs_bw::ply::{
-    Addable, BeginList, ElementDef, Encoding, Header, Property, PropertyAccess, PropertyAccessResult,
-    PropertyDef, PropertyType, ScalarType,
+    Addable, BeginList, ElementDef, Encoding, Header, Property, PropertyAccess,
+    PropertyAccessResult, PropertyDef, PropertyType, ScalarType,
 };
 use ply_rs_bw::writer::Writer;
 
@@ -90,10 +90,18 @@ impl PropertyAccess for PlyFace {
         Self::default()
     }
     fn begin_list_int(&mut self, name: &str, _len: usize) -> BeginList<'_, i32> {
-        if Self::is_index_list(name) { BeginList::Fill(&mut self.ints) } else { BeginList::UseSetter }
+        if Self::is_index_list(name) {
+            BeginList::Fill(&mut self.ints)
+        } else {
+            BeginList::UseSetter
+        }
     }
     fn begin_list_uint(&mut self, name: &str, _len: usize) -> BeginList<'_, u32> {
-        if Self::is_index_list(name) { BeginList::Fill(&mut self.uints) } else { BeginList::UseSetter }
+        if Self::is_index_list(name) {
+            BeginList::Fill(&mut self.uints)
+        } else {
+            BeginList::UseSetter
+        }
     }
     fn set_list_int(&mut self, _name: &str, _v: Vec<i32>) -> PropertyAccessResult {
         PropertyAccessResult::Ignored
@@ -136,20 +144,30 @@ fn check_header(header: &Header, path: &Path) -> Result<(), ReadError> {
     for axis in ["x", "y", "z"] {
         match vertex.properties.get(axis).map(|p| &p.data_type) {
             Some(PropertyType::Scalar(ScalarType::Float | ScalarType::Double)) => {}
-            Some(t) => return Err(bad(format!("vertex property '{axis}' is {t:?}, expected float or double"))),
+            Some(t) => {
+                return Err(bad(format!(
+                    "vertex property '{axis}' is {t:?}, expected float or double"
+                )));
+            }
             None => return Err(bad(format!("vertex element has no '{axis}' property"))),
         }
     }
-    let face = header.elements.get("face").ok_or_else(|| bad("no 'face' element".into()))?;
+    let face = header
+        .elements
+        .get("face")
+        .ok_or_else(|| bad("no 'face' element".into()))?;
     let list = face
         .properties
         .iter()
         .find(|(k, _)| PlyFace::is_index_list(k))
-        .ok_or_else(|| bad("face element has no 'vertex_indices' (or 'vertex_index') list".into()))?;
+        .ok_or_else(|| {
+            bad("face element has no 'vertex_indices' (or 'vertex_index') list".into())
+        })?;
     match &list.1.data_type {
-        PropertyType::List(_, ScalarType::Float | ScalarType::Double) => {
-            Err(bad(format!("face property '{}' must be a list of integers", list.0)))
-        }
+        PropertyType::List(_, ScalarType::Float | ScalarType::Double) => Err(bad(format!(
+            "face property '{}' must be a list of integers",
+            list.0
+        ))),
         PropertyType::List(..) => Ok(()),
         PropertyType::Scalar(_) => Err(bad(format!("face property '{}' must be a list", list.0))),
     }
@@ -159,18 +177,39 @@ fn check_header(header: &Header, path: &Path) -> Result<(), ReadError> {
 pub fn parse_ply(bytes: &[u8], path: &Path) -> Result<TriangleSoup, ReadError> {
     let mut reader = Reader::new(bytes);
     let vertex_parser = Parser::<PlyVertex>::new();
-    let header = vertex_parser.read_header(&mut reader).map_err(|e| match e.line() {
-        Some(line) => ReadError::at_line(path, line, ReadErrorKind::Header(first_line(&e.to_string()))),
-        None => ReadError::whole_file(path, ReadErrorKind::Header(first_line(&e.to_string()))),
+    let header = vertex_parser.read_header(&mut reader).map_err(|e| {
+        let (main, quoted) = ply_message(&e);
+        let what = match quoted {
+            Some(q) if !main.contains(&q) => format!("{main}: '{q}'"),
+            _ => main,
+        };
+        match e.line() {
+            Some(line) => ReadError::at_line(path, line, ReadErrorKind::Header(what)),
+            None => ReadError::whole_file(path, ReadErrorKind::Header(what)),
+        }
     })?;
     check_header(&header, path)?;
     let ascii = header.encoding == Encoding::Ascii;
     let payload_error = |e: ply_rs_bw::parser::ParseError, element: &str| {
-        let msg = format!("in element '{element}': {}", first_line(&e.to_string()));
-        match (ascii, e.line()) {
-            (true, Some(line)) => ReadError::at_line(path, line, ReadErrorKind::Expected(strip_line_prefix(&msg))),
-            (true, None) => ReadError::whole_file(path, ReadErrorKind::Expected(msg)),
-            (false, _) => ReadError::whole_file(path, ReadErrorKind::Binary(msg)),
+        let (main, quoted) = ply_message(&e);
+        match (ascii, e.line(), quoted) {
+            (true, Some(line), Some(q)) => ReadError::at_line(
+                path,
+                line,
+                ReadErrorKind::Expected(format!(
+                    "a line of element '{element}' as the header declares it, found '{q}'"
+                )),
+            ),
+            (true, Some(line), None) => ReadError::at_line(
+                path,
+                line,
+                ReadErrorKind::Expected(format!("element '{element}': {main}")),
+            ),
+            (true, None, _) => ReadError::whole_file(
+                path,
+                ReadErrorKind::Expected(format!("element '{element}': {main}")),
+            ),
+            (false, _, _) => ReadError::whole_file(path, ReadErrorKind::Binary(main)),
         }
     };
     let face_parser = Parser::<PlyFace>::new();
@@ -215,7 +254,11 @@ pub fn parse_ply(bytes: &[u8], path: &Path) -> Result<TriangleSoup, ReadError> {
     };
     for (i, v) in vertices.iter().enumerate() {
         if let Some(c) = v.p.iter().find(|c| !c.is_finite()) {
-            return Err(locate(vertex_first_line, i, ReadErrorKind::NonFinite(format!("{c} (vertex {i})"))));
+            return Err(locate(
+                vertex_first_line,
+                i,
+                ReadErrorKind::NonFinite(format!("{c} (vertex {i})")),
+            ));
         }
         soup.positions.push(v.p);
     }
@@ -229,7 +272,11 @@ pub fn parse_ply(bytes: &[u8], path: &Path) -> Result<TriangleSoup, ReadError> {
         corners.clear();
         for index in face.indices() {
             if index < 0 || index as u64 >= n as u64 {
-                return Err(locate(face_first_line, f, ReadErrorKind::IndexOutOfRange { index, count: n }));
+                return Err(locate(
+                    face_first_line,
+                    f,
+                    ReadErrorKind::IndexOutOfRange { index, count: n },
+                ));
             }
             corners.push(index as u32);
         }
@@ -238,13 +285,20 @@ pub fn parse_ply(bytes: &[u8], path: &Path) -> Result<TriangleSoup, ReadError> {
                 return Err(locate(
                     face_first_line,
                     f,
-                    ReadErrorKind::Expected(format!("at least 3 vertices in face {f}, found {}", corners.len())),
+                    ReadErrorKind::Expected(format!(
+                        "at least 3 vertices in face {f}, found {}",
+                        corners.len()
+                    )),
                 ));
             }
             3 => soup.triangles.push([corners[0], corners[1], corners[2]]),
             _ => {
                 points.clear();
-                points.extend(corners.iter().map(|&i| DVec3::from_array(soup.positions[i as usize])));
+                points.extend(
+                    corners
+                        .iter()
+                        .map(|&i| DVec3::from_array(soup.positions[i as usize])),
+                );
                 local.clear();
                 match triangulate(&points, &mut local) {
                     Triangulated::Delaunay => soup.polygons_triangulated += 1,
@@ -265,25 +319,23 @@ pub fn parse_ply(bytes: &[u8], path: &Path) -> Result<TriangleSoup, ReadError> {
     Ok(soup)
 }
 
-/// ply-rs-bw's messages span several tab-indented lines; make them one.
-fn first_line(s: &str) -> String {
-    s.lines().map(str::trim).filter(|l| !l.is_empty()).collect::<Vec<_>>().join("; ")
-}
-
-fn strip_line_prefix(s: &str) -> String {
-    // ply-rs-bw prefixes "Line N: "; the line is reported separately.
-    match s.find("Line ") {
-        Some(i) => {
-            let rest = &s[i + 5..];
-            match rest.find(": ") {
-                Some(j) if rest[..j].chars().all(|c| c.is_ascii_digit()) => {
-                    format!("{}{}", &s[..i], &rest[j + 2..])
-                }
-                _ => s.to_string(),
-            }
-        }
-        None => s.to_string(),
+/// ply-rs-bw's message without its "Line N: " prefix and nested detail: its first line, and
+/// the offending text if it quotes one.
+fn ply_message(e: &ply_rs_bw::parser::ParseError) -> (String, Option<String>) {
+    let full = e.to_string();
+    let mut main = full.lines().next().unwrap_or("").trim().to_string();
+    if let Some(rest) = main.strip_prefix("Line ")
+        && let Some(j) = rest.find(": ")
+        && rest[..j].chars().all(|c| c.is_ascii_digit())
+    {
+        main = rest[j + 2..].to_string();
     }
+    let main = main.trim_end_matches('.').to_string();
+    let quoted = full.find("String: '").and_then(|i| {
+        let rest = &full[i + 9..];
+        rest.find('\'').map(|j| rest[..j].trim().to_string())
+    });
+    (main, quoted)
 }
 
 /// One element of the output, vertex or face, for ply-rs-bw's writer.
@@ -311,7 +363,10 @@ impl PropertyAccess for OutElement<'_> {
         (name == "vertex_indices").then_some(&self.tri[..])
     }
     fn get_int(&self, name: &str) -> Option<i32> {
-        self.names.iter().position(|n| *n == name).map(|i| self.values[i])
+        self.names
+            .iter()
+            .position(|n| *n == name)
+            .map(|i| self.values[i])
     }
 }
 
@@ -329,7 +384,12 @@ pub fn write_ply<W: Write>(
     comment: &str,
 ) -> std::io::Result<()> {
     for prop in face_properties {
-        assert_eq!(prop.values.len(), triangles.len(), "one value per face for '{}'", prop.name);
+        assert_eq!(
+            prop.values.len(),
+            triangles.len(),
+            "one value per face for '{}'",
+            prop.name
+        );
     }
     let mut header = Header::new();
     header.encoding = Encoding::BinaryLittleEndian;
@@ -338,7 +398,10 @@ pub fn write_ply<W: Write>(
     }
     let mut vertex = ElementDef::new("vertex".to_string());
     for axis in ["x", "y", "z"] {
-        vertex.properties.add(PropertyDef::new(axis.to_string(), PropertyType::Scalar(ScalarType::Double)));
+        vertex.properties.add(PropertyDef::new(
+            axis.to_string(),
+            PropertyType::Scalar(ScalarType::Double),
+        ));
     }
     vertex.count = positions.len();
     let mut face = ElementDef::new("face".to_string());
@@ -347,7 +410,10 @@ pub fn write_ply<W: Write>(
         PropertyType::List(ScalarType::UChar, ScalarType::UInt),
     ));
     for prop in face_properties {
-        face.properties.add(PropertyDef::new(prop.name.to_string(), PropertyType::Scalar(ScalarType::Int)));
+        face.properties.add(PropertyDef::new(
+            prop.name.to_string(),
+            PropertyType::Scalar(ScalarType::Int),
+        ));
     }
     face.count = triangles.len();
     header.elements.add(vertex.clone());
@@ -360,7 +426,11 @@ pub fn write_ply<W: Write>(
         writer.write_little_endian_element(out, &e, &vertex)?;
     }
     let names: Vec<&str> = face_properties.iter().map(|p| p.name).collect();
-    let mut e = OutElement { names: &names, values: vec![0; names.len()], ..OutElement::default() };
+    let mut e = OutElement {
+        names: &names,
+        values: vec![0; names.len()],
+        ..OutElement::default()
+    };
     for (f, t) in triangles.iter().enumerate() {
         e.tri = *t;
         for (slot, prop) in e.values.iter_mut().zip(face_properties) {
@@ -397,7 +467,10 @@ mod tests {
         let bad = ASCII.replace("3 0 1 2\n", "3 0 1 9\n");
         let e = parse(bad.as_bytes()).unwrap_err();
         assert_eq!(e.line, Some(15), "{e}");
-        assert!(matches!(e.kind, ReadErrorKind::IndexOutOfRange { index: 9, count: 4 }));
+        assert!(matches!(
+            e.kind,
+            ReadErrorKind::IndexOutOfRange { index: 9, count: 4 }
+        ));
         let bad = ASCII.replace("format ascii 1.0", "format asci 1.0");
         let e = parse(bad.as_bytes()).unwrap_err();
         assert!(matches!(e.kind, ReadErrorKind::Header(_)), "{e}");
@@ -410,10 +483,24 @@ mod tests {
 
     #[test]
     fn binary_round_trip_with_properties_and_both_endiannesses() {
-        let p = vec![DVec3::new(0.1, 0.2, 0.3), DVec3::new(1.0 / 3.0, 0.0, 0.0), DVec3::new(0.0, 1.0, -7.5)];
+        let p = vec![
+            DVec3::new(0.1, 0.2, 0.3),
+            DVec3::new(1.0 / 3.0, 0.0, 0.0),
+            DVec3::new(0.0, 1.0, -7.5),
+        ];
         let t = vec![[0u32, 1, 2]];
         let mut buf = Vec::new();
-        write_ply(&mut buf, &p, &t, &[FaceProperty { name: "level", values: &[3] }], "c").unwrap();
+        write_ply(
+            &mut buf,
+            &p,
+            &t,
+            &[FaceProperty {
+                name: "level",
+                values: &[3],
+            }],
+            "c",
+        )
+        .unwrap();
         let s = parse(&buf).unwrap();
         assert_eq!(s.triangles, t);
         for (a, b) in s.positions.iter().zip(&p) {

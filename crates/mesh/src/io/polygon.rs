@@ -55,7 +55,10 @@ fn delaunay(points: &[DVec3], out: &mut Vec<[u32; 3]>) -> bool {
     // (u, v, w) right-handed, so the polygon is counter-clockwise in (u, v).
     let u = w.any_orthonormal_vector();
     let v = w.cross(u);
-    let flat: Vec<DVec2> = points.iter().map(|p| DVec2::new(p.dot(u), p.dot(v))).collect();
+    let flat: Vec<DVec2> = points
+        .iter()
+        .map(|p| DVec2::new(p.dot(u), p.dot(v)))
+        .collect();
     let mut cdt = ConstrainedDelaunayTriangulation::<Point2<f64>>::new();
     let mut handles = Vec::with_capacity(flat.len());
     for p in &flat {
@@ -89,7 +92,11 @@ fn delaunay(points: &[DVec3], out: &mut Vec<[u32; 3]>) -> bool {
         if !inside(&flat, c) {
             continue;
         }
-        let tri = [index_of(vs[0].fix()), index_of(vs[1].fix()), index_of(vs[2].fix())];
+        let tri = [
+            index_of(vs[0].fix()),
+            index_of(vs[1].fix()),
+            index_of(vs[2].fix()),
+        ];
         match tri {
             [Some(a), Some(b), Some(c)] => out.push([a, b, c]),
             _ => return false,
@@ -122,16 +129,32 @@ mod tests {
     #[test]
     fn concave_polygon_is_triangulated_inside_with_its_winding() {
         // An L-shape (concave at corner 3), tilted out of the xy-plane.
-        let flat = [[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [1.0, 1.0], [1.0, 2.0], [0.0, 2.0]];
-        let p: Vec<DVec3> = flat.iter().map(|&[x, y]| DVec3::new(x, y, 0.3 * x)).collect();
+        let flat = [
+            [0.0, 0.0],
+            [2.0, 0.0],
+            [2.0, 1.0],
+            [1.0, 1.0],
+            [1.0, 2.0],
+            [0.0, 2.0],
+        ];
+        let p: Vec<DVec3> = flat
+            .iter()
+            .map(|&[x, y]| DVec3::new(x, y, 0.3 * x))
+            .collect();
         let mut out = Vec::new();
         assert_eq!(triangulate(&p, &mut out), Triangulated::Delaunay);
         assert_eq!(out.len(), 4);
         let n = newell_normal(&p);
         let total: f64 = out.iter().map(|&t| area2(&p, t, n.normalize())).sum();
-        assert!(out.iter().all(|&t| area2(&p, t, n) > 0.0), "all wound like the polygon");
+        assert!(
+            out.iter().all(|&t| area2(&p, t, n) > 0.0),
+            "all wound like the polygon"
+        );
         // Twice the projected area of the L (3) scaled by the tilt.
-        assert!((total - 2.0 * 3.0 * (1.0f64 + 0.09).sqrt()).abs() < 1e-9, "{total}");
+        assert!(
+            (total - 2.0 * 3.0 * (1.0f64 + 0.09).sqrt()).abs() < 1e-9,
+            "{total}"
+        );
         // A fan from corner 0 would have made triangle (0, 3, 4) partly outside; CDT does not
         // use the reflex diagonal 2-4.
         assert!(!out.iter().any(|t| t.contains(&2) && t.contains(&4)));
