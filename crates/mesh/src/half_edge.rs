@@ -55,32 +55,28 @@ fn prev_index(h: u32) -> u32 {
 }
 
 impl HalfEdgeMesh {
-    /// Assembles a mesh from triangles and the twin of every half-edge, deriving the
-    /// outgoing half-edges and the edge numbering. Linear time, no hashing.
+    /// Assembles a mesh from its flat corner array (corner `i` of face `f` at `3f + i`) and
+    /// the twin of every half-edge, deriving the outgoing half-edges and the edge numbering.
+    /// Linear time, no hashing.
     ///
-    /// This is the constructor for code that makes connectivity by construction (for example
-    /// a refinement step that knows every twin by index arithmetic). It does not repair
-    /// anything; `twins[h]` is `None` for a boundary half-edge. In debug builds the result is
-    /// checked with [`HalfEdgeMesh::validate`]; call `validate` yourself if the input is not
-    /// trusted.
+    /// This is the constructor for code that makes connectivity by construction (a refinement
+    /// step knows every twin by index arithmetic). A boundary half-edge's twin is
+    /// [`HalfEdgeMesh::NO_TWIN`], the one place the stored sentinel is visible (see
+    /// [`crate::ids`]). Nothing is repaired; the result is checked with
+    /// [`HalfEdgeMesh::validate`] in debug builds. Call `validate` yourself on untrusted input.
     ///
     /// # Panics
     ///
-    /// If `twins.len() != 3 * triangles.len()` or a corner index is not below
-    /// `positions.len()`.
-    pub fn from_connectivity(
-        positions: Vec<DVec3>,
-        triangles: &[[u32; 3]],
-        twins: Vec<Option<HalfEdgeId>>,
-    ) -> Self {
-        assert_eq!(twins.len(), 3 * triangles.len(), "one twin per half-edge");
-        let corners: Vec<u32> = triangles.iter().flatten().copied().collect();
-        let twins = twins
-            .into_iter()
-            .map(|t| t.map_or(INVALID, |t| t.0))
-            .collect();
+    /// If `twins.len() != corners.len()`, `corners.len()` is not a multiple of 3, or a
+    /// corner index is not below `positions.len()`.
+    pub fn from_connectivity(positions: Vec<DVec3>, corners: Vec<u32>, twins: Vec<u32>) -> Self {
+        assert_eq!(twins.len(), corners.len(), "one twin per half-edge");
+        assert!(corners.len().is_multiple_of(3), "three corners per face");
         Self::from_raw(positions, corners, twins)
     }
+
+    /// The twin value that marks a boundary half-edge in [`HalfEdgeMesh::from_connectivity`].
+    pub const NO_TWIN: u32 = INVALID;
 
     /// As [`HalfEdgeMesh::from_connectivity`], on the flat arrays (`INVALID` for no twin).
     pub(crate) fn from_raw(positions: Vec<DVec3>, corners: Vec<u32>, twins: Vec<u32>) -> Self {
@@ -309,6 +305,18 @@ impl HalfEdgeMesh {
             mesh: self,
             start,
             current: start,
+        }
+    }
+
+    /// The outgoing half-edges of `h`'s origin, counter-clockwise, starting at `h` and
+    /// stopping at the boundary (or when back at `h`). From the stored outgoing half-edge
+    /// this is [`HalfEdgeMesh::outgoing_ccw`]; from any other, it sweeps the whole fan only
+    /// for interior vertices.
+    pub fn outgoing_ccw_from(&self, h: HalfEdgeId) -> OutgoingCcw<'_> {
+        OutgoingCcw {
+            mesh: self,
+            start: h.0,
+            current: h.0,
         }
     }
 

@@ -6,17 +6,19 @@
 //! mesh (iteration, navigation) or by the caller from a number it knows to be in range.
 //!
 //! - A relation that may not exist is returned as `Option`: the twin of a boundary half-edge,
-//!   the outgoing half-edge of an isolated vertex. No sentinel value ever leaves the crate.
+//!   the outgoing half-edge of an isolated vertex. Navigation never returns a sentinel.
 //! - Passing an id that is out of range for the mesh is a bug in the caller and panics, exactly
 //!   as slice indexing does. Input that comes from files or users is checked when the mesh is
 //!   built ([`crate::HalfEdgeMesh::build`]), so it never reaches navigation unchecked.
-//! - Inside the arrays, the absent relation is stored as [`INVALID`] (`u32::MAX`). A mesh
-//!   therefore holds fewer than `u32::MAX` half-edges; `build` reports larger inputs as an
-//!   error.
+//! - Inside the arrays, the absent relation is stored as `u32::MAX`. It is visible in one
+//!   place only: [`crate::HalfEdgeMesh::from_connectivity`] takes flat twin arrays with
+//!   [`crate::HalfEdgeMesh::NO_TWIN`] for boundary half-edges, for refinement code that builds
+//!   millions of twins by arithmetic. A mesh therefore holds fewer than `u32::MAX`
+//!   half-edges; `build` reports larger inputs as an error.
 
 use std::fmt;
 
-/// The stored value of an absent relation (never handed out; see the module docs).
+/// The stored value of an absent relation (see the module docs).
 pub(crate) const INVALID: u32 = u32::MAX;
 
 macro_rules! id_type {

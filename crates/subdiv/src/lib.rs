@@ -1,0 +1,45 @@
+//! subtrace-subdiv: subdivision surfaces for subtrace: the Loop and modified butterfly
+//! schemes as pure masks, uniform refinement with canonical numbering, and limit
+//! evaluation.
+//!
+//! # The map
+//!
+//! | module | owns |
+//! |---|---|
+//! | [`scheme`] | the schemes' rules as pure mask functions over neighbourhood descriptions ([`scheme::loop_scheme`], [`scheme::butterfly_scheme`]) |
+//! | [`star`] | gathering a vertex's ordered ring and crease flags from a mesh: where mesh meets mask |
+//! | [`creases`] | tagged sharp edges; the dihedral-angle helper |
+//! | [`attribute`] | the [`Attribute`] trait: positions, colours, UVs interpolated by masks |
+//! | [`uniform`] | [`refine_uniform`]: topology by index arithmetic, values by masks, canonical numbering |
+//! | [`limit`] | Loop limit positions and normals; Gouraud normals for the butterfly |
+//!
+//! # Example
+//!
+//! ```
+//! use subtrace_mesh::{BuildOptions, HalfEdgeMesh};
+//! use subtrace_subdiv::{Creases, Scheme, refine_uniform};
+//! // An octahedron, Loop-subdivided twice, then pushed to the limit surface.
+//! let p = [[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, -1.0]];
+//! let t = [[0, 2, 4], [2, 1, 4], [1, 3, 4], [3, 0, 4], [2, 0, 5], [1, 2, 5], [3, 1, 5], [0, 3, 5]];
+//! let (mesh, _) = HalfEdgeMesh::build(&p, &t, &BuildOptions::default()).unwrap();
+//! let s = refine_uniform(&mesh, Scheme::Loop, 2, &Creases::none());
+//! assert_eq!(s.finest().mesh.num_faces(), 8 * 16);
+//! let limit = s.limit_positions();
+//! let normals = s.normals();
+//! // The limit of a symmetric octahedron is symmetric: the vertex on +x has normal +x.
+//! assert!((normals[0] - glam::DVec3::X).length() < 1e-12);
+//! assert!(limit[0].x > 0.0 && limit[0].y.abs() < 1e-12);
+//! ```
+#![warn(missing_docs)]
+
+pub mod attribute;
+pub mod creases;
+pub mod limit;
+pub mod scheme;
+pub mod star;
+pub mod uniform;
+
+pub use attribute::Attribute;
+pub use creases::Creases;
+pub use scheme::Scheme;
+pub use uniform::{Level, UniformSubdivision, refine_uniform};

@@ -1,0 +1,112 @@
+//! Limit evaluation at vertices: Loop's limit positions and limit normals, and the Gouraud
+//! (area-weighted) normals used for the butterfly scheme.
+
+use glam::DVec3;
+use subtrace_mesh::{HalfEdgeMesh, VertexId};
+
+use crate::attribute::Attribute;
+use crate::creases::Creases;
+use crate::scheme::loop_scheme::{self, TangentMasks};
+use crate::scheme::{VertexKind, VertexMask};
+use crate::star::Star;
+use crate::uniform::Level;
+
+/// Loop limit values (positions or any attribute) of every vertex of `level`.
+///
+/// # Panics
+///
+/// If `values.len()` is not the level's vertex count.
+pub fn loop_limit_values<A: Attribute>(level: &Level, values: &[A]) -> Vec<A> {
+    assert_eq!(values.len(), level.mesh.num_vertices());
+    let mut star = Star::default();
+    let mut ring: Vec<A> = Vec::new();
+    level
+        .mesh
+        .vertices()
+        .map(|v| {
+            star.gather(&level.mesh, &level.creases, v);
+            if star.ring.is_empty() {
+                return values[v.idx()];
+            }
+            ring.clear();
+            ring.extend(star.ring.iter().map(|r| values[r.idx()]));
+            loop_scheme::limit_position(&star.neighbourhood()).apply(values[v.idx()], &ring)
+        })
+        .collect()
+}
+
+fn apply_tangents(t: &TangentMasks, center: DVec3, ring: &[DVec3]) -> DVec3 {
+    let first: DVec3 = t.first.apply(center, ring);
+    let second: DVec3 = t.second.apply(center, ring);
+    first.cross(second)
+}
+
+/// The unit limit normal of the vertex whose star is gathered in `star`, from positions.
+/// Smooth interior vertices use the interior tangents; boundary and crease vertices the
+/// sector tangents of each fan between crease edges (summed as unit vectors); corners the
+/// area-weighted normals of the faces around them at this level (the limit normal is not
+/// unique there).
+pub fn loop_limit_normal(mesh: &HalfEdgeMesh, star: &Star, v: VertexId) -> DVec3 {
+    let p = mesh.positions();
+    let ring: Vec<DVec3> = star.ring.iter().map(|r| p[r.idx()]).collect();
+    let center = p[v.idx()];
+    let nb = star.neighbourhood();
+    let n = match nb.kind {
+        VertexKind::Smooth if !nb.boundary => apply_tangents(&loop_scheme::interior_tangents(ring.len()), center, &ring),
+        VertexKind::Crease { a, b } if nb.boundary => {
+            debug_assert_eq!((a, b), (0, ring.len() - 1));
+            sector_normal(center, &ring)
+        }
+        VertexKind::Crease { a, b } => {
+            let first: Vec<DVec3> = ring[a..=b].to_vec();
+            let second: Vec<DVec3> = ring[b..].iter().chain(&ring[..=a]).copied().collect();
+            sector_normal(center, &first).normalize_or_zero() + sector_normal(center, &second).normalize_or_zero()
+        }
+        _ => fan_normal(mesh, v),
+    };
+    n.try_normalize().unwrap_or_else(|| fan_normal(mesh, v).normalize_or_zero())
+}
+
+fn sector_normal(center: DVec3, sector: &[DVec3]) -> DVec3 {
+    match loop_scheme::sector_tangents(sector.len()) {
+        Some(t) => apply_tangents(&t, center, sector),
+        None => DVec3::ZERO,
+    }
+}
+
+/// The area-weighted sum of the normals of the faces around `v` (unnormalised).
+fn fan_normal(mesh: &HalfEdgeMesh, v: VertexId) -> DVec3 {
+    mesh.outgoing_ccw(v).map(|h| mesh.face_normal(mesh.face(h))).sum()
+}
+
+/// Unit Loop limit normals of every vertex of `level`, oriented with the faces.
+pub fn loop_limit_normals(level: &Level) -> Vec<DVec3> {
+    let mut star = Star::default();
+    level
+        .mesh
+        .vertices()
+        .map(|v| {
+            star.gather(&level.mesh, &level.creases, v);
+            loop_limit_normal(&level.mesh, &star, v)
+        })
+        .collect()
+}
+
+/// Unit Gouraud normals: the area-weighted average of the face normals around each vertex.
+pub fn gouraud_normals(mesh: &HalfEdgeMesh) -> Vec<DVec3> {
+    let mut n = vec![DVec3::ZERO; mesh.num_vertices()];
+    for f in mesh.faces() {
+        let fn_ = mesh.face_normal(f);
+        for v in mesh.face_vertices(f) {
+            n[v.idx()] += fn_;
+        }
+    }
+    n.into_iter().map(|x| x.normalize_or_zero()).collect()
+}
+
+/// The Loop limit mask of a vertex of `mesh` with the given creases (for callers that work
+/// on one vertex at a time).
+pub fn loop_limit_mask(mesh: &HalfEdgeMesh, creases: &Creases, v: VertexId, star: &mut Star) -> VertexMask {
+    star.gather(mesh, creases, v);
+    loop_scheme::limit_position(&star.neighbourhood())
+}

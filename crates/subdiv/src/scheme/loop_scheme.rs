@@ -1,0 +1,200 @@
+//! Loop's scheme (C. Loop, 1987) with Loop's original `beta`: edge and vertex points, limit
+//! positions and limit tangents, interior and on boundaries and creases. Pure functions of a
+//! [`VertexNeighbourhood`]; they never see a mesh.
+//!
+//! - Edge point, smooth edge `(a, b)` with opposite vertices `c, d`: `3/8 (a + b) + 1/8 (c + d)`;
+//!   crease or boundary edge: `1/2 (a + b)`.
+//! - Vertex point, smooth, valence `n`: `(1 − nβ) v + β Σ v_j`,
+//!   `β = (1/n) (5/8 − (3/8 + 1/4 cos(2π/n))²)`; crease (two crease neighbours `a, b`):
+//!   `3/4 v + 1/8 (a + b)` (the cubic B-spline curve rule); corner: `v`.
+//! - Limit position, smooth: `(1 − nχ) v + χ Σ v_j`, `χ = 1 / (3/(8β) + n)`; crease:
+//!   `(a + 4v + b) / 6`; corner: `v`.
+//! - Limit tangents, smooth: `Σ cos(2πj/n) v_j` and `Σ sin(2πj/n) v_j`, whose cross product
+//!   is the normal, oriented with the faces. Crease and boundary: Hoppe et al. (1994), as
+//!   pbrt-v3's `loopsubdiv` uses them, per sector (the fan between two crease edges).
+
+use std::f64::consts::{PI, TAU};
+
+use super::{RingWeights, VertexKind, VertexMask, VertexNeighbourhood};
+
+/// Loop's `beta(n) = (1/n) (5/8 − (3/8 + 1/4 cos(2π/n))²)`.
+pub fn beta(n: usize) -> f64 {
+    let n = n as f64;
+    let c = 3.0 / 8.0 + 0.25 * (TAU / n).cos();
+    (5.0 / 8.0 - c * c) / n
+}
+
+/// The weights of an edge point: on each end and on each opposite vertex.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EdgeMask {
+    /// Weight on each end `a`, `b`.
+    pub ends: f64,
+    /// Weight on each opposite vertex `c`, `d` (zero on creases).
+    pub opposite: f64,
+}
+
+/// The edge point of an edge; `crease` for boundary and tagged edges.
+pub fn edge_point(crease: bool) -> EdgeMask {
+    if crease {
+        EdgeMask { ends: 0.5, opposite: 0.0 }
+    } else {
+        EdgeMask { ends: 3.0 / 8.0, opposite: 1.0 / 8.0 }
+    }
+}
+
+/// The vertex point (new position of an old vertex).
+pub fn vertex_point(nb: &VertexNeighbourhood) -> VertexMask {
+    match nb.kind {
+        VertexKind::Smooth => {
+            let b = beta(nb.valence);
+            VertexMask { center: 1.0 - nb.valence as f64 * b, ring: RingWeights::Uniform(b) }
+        }
+        VertexKind::Crease { a, b } => VertexMask { center: 0.75, ring: RingWeights::Two { a, b, weight: 0.125 } },
+        VertexKind::Corner => VertexMask { center: 1.0, ring: RingWeights::None },
+    }
+}
+
+/// The limit position of a vertex.
+pub fn limit_position(nb: &VertexNeighbourhood) -> VertexMask {
+    match nb.kind {
+        VertexKind::Smooth => {
+            let n = nb.valence as f64;
+            let chi = 1.0 / (3.0 / (8.0 * beta(nb.valence)) + n);
+            VertexMask { center: 1.0 - n * chi, ring: RingWeights::Uniform(chi) }
+        }
+        VertexKind::Crease { a, b } => {
+            VertexMask { center: 4.0 / 6.0, ring: RingWeights::Two { a, b, weight: 1.0 / 6.0 } }
+        }
+        VertexKind::Corner => VertexMask { center: 1.0, ring: RingWeights::None },
+    }
+}
+
+/// Two tangent masks whose images' cross product `first × second` is the limit normal,
+/// oriented with the faces (weights sum to zero).
+#[derive(Clone, Debug, PartialEq)]
+pub struct TangentMasks {
+    /// The first tangent.
+    pub first: VertexMask,
+    /// The second tangent.
+    pub second: VertexMask,
+}
+
+/// The limit tangents of a smooth interior vertex of valence `n`.
+pub fn interior_tangents(n: usize) -> TangentMasks {
+    let angle = |j: usize| TAU * j as f64 / n as f64;
+    TangentMasks {
+        first: VertexMask { center: 0.0, ring: RingWeights::Dense((0..n).map(|j| angle(j).cos()).collect()) },
+        second: VertexMask { center: 0.0, ring: RingWeights::Dense((0..n).map(|j| angle(j).sin()).collect()) },
+    }
+}
+
+/// The limit tangents of a *sector*: a fan whose ring (positions `0..k`, counter-clockwise)
+/// starts and ends on crease edges, as at a boundary vertex with `k` neighbours. Hoppe et
+/// al. (1994): along the crease `r_0 − r_{k−1}`, across it a mask that depends on `k`.
+/// `None` for `k < 2`.
+pub fn sector_tangents(k: usize) -> Option<TangentMasks> {
+    if k < 2 {
+        return None;
+    }
+    let mut along = vec![0.0; k];
+    along[0] += 1.0;
+    along[k - 1] -= 1.0;
+    let (across_center, across) = match k {
+        2 => (-2.0, vec![1.0, 1.0]),
+        3 => (-1.0, vec![0.0, 1.0, 0.0]),
+        4 => (-2.0, vec![-1.0, 2.0, 2.0, -1.0]),
+        _ => {
+            let theta = PI / (k - 1) as f64;
+            let mut w = vec![0.0; k];
+            w[0] = -theta.sin();
+            w[k - 1] = -theta.sin();
+            for (i, wi) in w.iter_mut().enumerate().take(k - 1).skip(1) {
+                *wi = -(2.0 * theta.cos() - 2.0) * (i as f64 * theta).sin();
+            }
+            (0.0, w)
+        }
+    };
+    Some(TangentMasks {
+        first: VertexMask { center: 0.0, ring: RingWeights::Dense(along) },
+        second: VertexMask { center: across_center, ring: RingWeights::Dense(across) },
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn close(a: f64, b: f64) -> bool {
+        (a - b).abs() < 1e-12
+    }
+
+    #[test]
+    fn position_masks_sum_to_one_for_every_valence_and_case() {
+        for n in 3..=32 {
+            let nb = VertexNeighbourhood::smooth(n);
+            assert!(close(vertex_point(&nb).weight_sum(n), 1.0), "n={n}");
+            assert!(close(limit_position(&nb).weight_sum(n), 1.0), "n={n}");
+        }
+        for n in 2..=32 {
+            let nb = VertexNeighbourhood::boundary(n);
+            assert!(close(vertex_point(&nb).weight_sum(n), 1.0));
+            assert!(close(limit_position(&nb).weight_sum(n), 1.0));
+        }
+        let crease = VertexNeighbourhood::classify(7, false, &[1, 4], true);
+        assert_eq!(crease.kind, VertexKind::Crease { a: 1, b: 4 });
+        assert!(close(vertex_point(&crease).weight_sum(7), 1.0));
+        let corner = VertexNeighbourhood::classify(7, false, &[1, 3, 5], true);
+        assert_eq!(vertex_point(&corner), VertexMask { center: 1.0, ring: RingWeights::None });
+        for crease in [true, false] {
+            let e = edge_point(crease);
+            assert!(close(2.0 * e.ends + 2.0 * e.opposite, 1.0));
+        }
+    }
+
+    #[test]
+    fn regular_values() {
+        // Valence 6: beta = 1/16, so the vertex point is 5/8 v + 1/16 Σ.
+        assert!(close(beta(6), 1.0 / 16.0));
+        let m = vertex_point(&VertexNeighbourhood::smooth(6));
+        assert!(close(m.center, 10.0 / 16.0));
+        // Valence 6 limit: chi = 1/12, center 1/2.
+        let l = limit_position(&VertexNeighbourhood::smooth(6));
+        assert!(close(l.center, 0.5));
+        // Valence 3: Loop's beta(3) = 3/16.
+        assert!(close(beta(3), 3.0 / 16.0));
+        // The icosahedron's per-level contraction 5/8 − nβ at n = 5.
+        assert!((5.0 / 8.0 - 5.0 * beta(5) - 0.204534).abs() < 1e-6);
+        let b = vertex_point(&VertexNeighbourhood::boundary(4));
+        assert_eq!(b.ring, RingWeights::Two { a: 0, b: 3, weight: 0.125 });
+    }
+
+    #[test]
+    fn tangent_masks_sum_to_zero_and_are_rotation_symmetric() {
+        for n in 3..=32 {
+            let t = interior_tangents(n);
+            assert!(t.first.weight_sum(n).abs() < 1e-12 && t.second.weight_sum(n).abs() < 1e-12);
+            // Rotating the ring by one position rotates (first, second) by 2π/n.
+            let (f, s) = (t.first.ring_weights(n), t.second.ring_weights(n));
+            let a = TAU / n as f64;
+            for j in 0..n {
+                let jn = (j + 1) % n;
+                assert!((f[jn] - (f[j] * a.cos() - s[j] * a.sin())).abs() < 1e-12);
+            }
+        }
+        for k in 2..=32 {
+            let t = sector_tangents(k).unwrap();
+            assert!(t.first.weight_sum(k).abs() < 1e-12, "k={k}");
+            assert!(t.second.weight_sum(k).abs() < 1e-12, "k={k}");
+            // Mirror symmetry of the across mask.
+            let w = t.second.ring_weights(k);
+            for i in 0..k {
+                assert!(close(w[i], w[k - 1 - i]));
+            }
+        }
+        // Symmetric masks: every smooth ring weight is the same, whatever the rotation.
+        for n in 3..=32 {
+            let w = vertex_point(&VertexNeighbourhood::smooth(n)).ring_weights(n);
+            assert!(w.iter().all(|&x| close(x, w[0])));
+        }
+    }
+}

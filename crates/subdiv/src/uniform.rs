@@ -1,0 +1,394 @@
+//! Uniform refinement: every triangle split 1-to-4 per level. Topology is refined by index
+//! arithmetic (no hashing); any per-vertex attribute is then interpolated with the scheme's
+//! masks (as OpenSubdiv's `TopologyRefiner` and `PrimvarRefiner`).
+//!
+//! # Canonical numbering
+//!
+//! At each level, the child of a mesh with `V` vertices and `E` edges has vertices
+//! `0..V` (the even vertices, in parent order) followed by one edge point per parent edge,
+//! `V + e` for edge `e` (edges are numbered in `(min, max)` order of their ends). The four
+//! children of parent face `f = (a, b, c)`, with edge points `ab`, `bc`, `ca`, are faces
+//! `4f .. 4f + 3`: `(a, ab, ca)`, `(ab, b, bc)`, `(ca, bc, c)`, `(ab, bc, ca)`.
+
+use glam::DVec3;
+use subtrace_mesh::{HalfEdgeId, HalfEdgeMesh, VertexId};
+
+use crate::attribute::Attribute;
+use crate::creases::Creases;
+use crate::limit;
+use crate::scheme::butterfly_scheme::{self, ButterflyEdge, ButterflyMask, End};
+use crate::scheme::loop_scheme;
+use crate::scheme::{Scheme, VertexKind, VertexNeighbourhood};
+use crate::star::Star;
+
+/// One level of a refinement: its mesh (with positions) and its tagged creases.
+#[derive(Clone, Debug)]
+pub struct Level {
+    /// The mesh of this level.
+    pub mesh: HalfEdgeMesh,
+    /// Tagged crease edges of this level (boundary edges are creases implicitly).
+    pub creases: Creases,
+}
+
+/// The result of [`refine_uniform`]: every level from the base mesh to the finest.
+#[derive(Clone, Debug)]
+pub struct UniformSubdivision {
+    scheme: Scheme,
+    levels: Vec<Level>,
+}
+
+/// Refines `mesh` uniformly `levels` times with `scheme`, positions in f64.
+///
+/// ```
+/// use subtrace_subdiv::{Creases, Scheme, refine_uniform};
+/// use subtrace_mesh::{BuildOptions, HalfEdgeMesh};
+/// let p = [[1.0, 1.0, 1.0], [1.0, -1.0, -1.0], [-1.0, 1.0, -1.0], [-1.0, -1.0, 1.0]];
+/// let t = [[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]];
+/// let (mesh, _) = HalfEdgeMesh::build(&p, &t, &BuildOptions::default()).unwrap();
+/// let s = refine_uniform(&mesh, Scheme::Loop, 3, &Creases::none());
+/// assert_eq!(s.finest().mesh.num_faces(), 4 * 64);
+/// ```
+pub fn refine_uniform(mesh: &HalfEdgeMesh, scheme: Scheme, levels: usize, creases: &Creases) -> UniformSubdivision {
+    let mut all = Vec::with_capacity(levels + 1);
+    all.push(Level { mesh: mesh.clone(), creases: creases.clone() });
+    for _ in 0..levels {
+        let parent = all.last().expect("level 0 exists");
+        let child = refine_level(parent, scheme);
+        all.push(child);
+    }
+    UniformSubdivision { scheme, levels: all }
+}
+
+/// One level of refinement: topology, positions and creases of the child.
+pub fn refine_level(parent: &Level, scheme: Scheme) -> Level {
+    let (corners, twins) = refine_topology(&parent.mesh);
+    let positions = subdivide_values(parent, scheme, parent.mesh.positions());
+    let mesh = HalfEdgeMesh::from_connectivity(positions, corners, twins);
+    let creases = child_creases(parent, &mesh);
+    Level { mesh, creases }
+}
+
+impl UniformSubdivision {
+    /// The scheme.
+    pub fn scheme(&self) -> Scheme {
+        self.scheme
+    }
+
+    /// Every level, `0` being the base mesh.
+    pub fn levels(&self) -> &[Level] {
+        &self.levels
+    }
+
+    /// The finest level.
+    pub fn finest(&self) -> &Level {
+        self.levels.last().expect("at least the base level")
+    }
+
+    /// Interpolates a per-vertex attribute of the base mesh to the finest level with the
+    /// scheme's masks.
+    ///
+    /// # Panics
+    ///
+    /// If `base.len()` is not the base mesh's vertex count.
+    pub fn interpolate<A: Attribute>(&self, base: &[A]) -> Vec<A> {
+        assert_eq!(base.len(), self.levels[0].mesh.num_vertices(), "one value per base vertex");
+        let mut values = base.to_vec();
+        for level in &self.levels[..self.levels.len() - 1] {
+            values = subdivide_values(level, self.scheme, &values);
+        }
+        values
+    }
+
+    /// Positions on the limit surface of the finest level's vertices: Loop's limit masks, or
+    /// the positions themselves for the interpolating butterfly.
+    pub fn limit_positions(&self) -> Vec<DVec3> {
+        let level = self.finest();
+        match self.scheme {
+            Scheme::Loop => limit::loop_limit_values(level, level.mesh.positions()),
+            Scheme::Butterfly => level.mesh.positions().to_vec(),
+        }
+    }
+
+    /// One unit normal per finest-level vertex: Loop's limit normals, or for the butterfly
+    /// the area-weighted average of the face normals around each vertex (Gouraud).
+    pub fn normals(&self) -> Vec<DVec3> {
+        let level = self.finest();
+        match self.scheme {
+            Scheme::Loop => limit::loop_limit_normals(level),
+            Scheme::Butterfly => limit::gouraud_normals(&level.mesh),
+        }
+    }
+}
+
+/// First and second child half-edge of parent half-edge `3f + j` (from its origin to the
+/// edge point, and from the edge point on), in the canonical child face layout.
+#[inline]
+pub fn child_halves(h: usize) -> (usize, usize) {
+    const FIRST: [usize; 3] = [0, 4, 8];
+    const SECOND: [usize; 3] = [3, 7, 2];
+    let (f, j) = (h / 3, h % 3);
+    (12 * f + FIRST[j], 12 * f + SECOND[j])
+}
+
+/// The child topology of one 1-to-4 split of every face: `(corners, twins)` in the layout of
+/// [`HalfEdgeMesh::from_connectivity`], numbered canonically (module docs).
+pub fn refine_topology(parent: &HalfEdgeMesh) -> (Vec<u32>, Vec<u32>) {
+    let nv = parent.num_vertices() as u32;
+    let nf = parent.num_faces();
+    let pc = parent.corner_indices();
+    let mut corners = vec![0u32; 12 * nf];
+    let mut twins = vec![HalfEdgeMesh::NO_TWIN; 12 * nf];
+    for f in 0..nf {
+        let (a, b, c) = (pc[3 * f], pc[3 * f + 1], pc[3 * f + 2]);
+        let he = |j: usize| HalfEdgeId::new(3 * f + j);
+        let ab = nv + parent.edge(he(0)).0;
+        let bc = nv + parent.edge(he(1)).0;
+        let ca = nv + parent.edge(he(2)).0;
+        let o = 12 * f;
+        corners[o..o + 12].copy_from_slice(&[a, ab, ca, ab, b, bc, ca, bc, c, ab, bc, ca]);
+        let o32 = o as u32;
+        // Interior twins.
+        twins[o + 1] = o32 + 11;
+        twins[o + 11] = o32 + 1;
+        twins[o + 5] = o32 + 9;
+        twins[o + 9] = o32 + 5;
+        twins[o + 6] = o32 + 10;
+        twins[o + 10] = o32 + 6;
+        // Across parent edges.
+        for j in 0..3 {
+            if let Some(t) = parent.twin(he(j)) {
+                let (first, second) = child_halves(3 * f + j);
+                let (tf, ts) = child_halves(t.idx());
+                twins[first] = ts as u32;
+                twins[second] = tf as u32;
+            }
+        }
+    }
+    (corners, twins)
+}
+
+/// Tagged creases of the child: both halves of every tagged parent edge.
+pub fn child_creases(parent: &Level, child: &HalfEdgeMesh) -> Creases {
+    if parent.creases.is_empty() {
+        return parent.creases.clone();
+    }
+    let mut tagged = vec![false; child.num_edges()];
+    for e in parent.creases.edges() {
+        let h = parent.mesh.edge_half_edge(e);
+        let (first, second) = child_halves(h.idx());
+        tagged[child.edge(HalfEdgeId::new(first)).idx()] = true;
+        tagged[child.edge(HalfEdgeId::new(second)).idx()] = true;
+    }
+    parent.creases.with_flags(tagged)
+}
+
+/// The child values of one level: even vertices, then one edge point per edge (canonical
+/// numbering), from the parent's values with the scheme's masks.
+///
+/// # Panics
+///
+/// If `values.len()` is not the parent's vertex count.
+pub fn subdivide_values<A: Attribute>(parent: &Level, scheme: Scheme, values: &[A]) -> Vec<A> {
+    let mesh = &parent.mesh;
+    assert_eq!(values.len(), mesh.num_vertices(), "one value per vertex");
+    let mut out = Vec::with_capacity(mesh.num_vertices() + mesh.num_edges());
+    match scheme {
+        Scheme::Loop => {
+            loop_even(parent, values, &mut out);
+            loop_odd(parent, values, &mut out);
+        }
+        Scheme::Butterfly => {
+            out.extend_from_slice(values);
+            butterfly_odd(parent, values, &mut out);
+        }
+    }
+    out
+}
+
+fn loop_even<A: Attribute>(parent: &Level, values: &[A], out: &mut Vec<A>) {
+    let mesh = &parent.mesh;
+    let no_tags = parent.creases.is_empty();
+    let mut betas: Vec<f64> = Vec::new();
+    let mut star = Star::default();
+    let mut ring_values: Vec<A> = Vec::new();
+    for v in mesh.vertices() {
+        if no_tags && !mesh.is_boundary_vertex(v) {
+            // Fast path: smooth interior vertex.
+            let mut sum = A::zero();
+            let mut n = 0usize;
+            for h in mesh.outgoing_ccw(v) {
+                sum = sum.add_scaled(values[mesh.dest(h).idx()], 1.0);
+                n += 1;
+            }
+            if n >= betas.len() {
+                betas.extend((betas.len()..=n).map(|k| if k == 0 { 0.0 } else { loop_scheme::beta(k) }));
+            }
+            let b = betas[n];
+            out.push(A::zero().add_scaled(values[v.idx()], 1.0 - n as f64 * b).add_scaled(sum, b));
+            continue;
+        }
+        star.gather(mesh, &parent.creases, v);
+        if star.ring.is_empty() {
+            out.push(values[v.idx()]);
+            continue;
+        }
+        let mask = loop_scheme::vertex_point(&star.neighbourhood());
+        ring_values.clear();
+        ring_values.extend(star.ring.iter().map(|r| values[r.idx()]));
+        out.push(mask.apply(values[v.idx()], &ring_values));
+    }
+}
+
+fn loop_odd<A: Attribute>(parent: &Level, values: &[A], out: &mut Vec<A>) {
+    let mesh = &parent.mesh;
+    let smooth = loop_scheme::edge_point(false);
+    let crease = loop_scheme::edge_point(true);
+    for e in mesh.edges() {
+        let h = mesh.edge_half_edge(e);
+        let (a, b) = (values[mesh.origin(h).idx()], values[mesh.dest(h).idx()]);
+        let twin = mesh.twin(h);
+        match twin {
+            Some(t) if !parent.creases.is_tagged(e) => {
+                let c = values[mesh.origin(mesh.prev(h)).idx()];
+                let d = values[mesh.origin(mesh.prev(t)).idx()];
+                out.push(
+                    A::zero()
+                        .add_scaled(a, smooth.ends)
+                        .add_scaled(b, smooth.ends)
+                        .add_scaled(c, smooth.opposite)
+                        .add_scaled(d, smooth.opposite),
+                );
+            }
+            _ => out.push(A::zero().add_scaled(a, crease.ends).add_scaled(b, crease.ends)),
+        }
+    }
+}
+
+/// For a crease edge from `v` to `other`: `v`'s other crease neighbour, if the crease
+/// continues through `v`.
+fn crease_continuation(nb: &VertexNeighbourhood, star: &Star, other: VertexId) -> Option<VertexId> {
+    match nb.kind {
+        VertexKind::Crease { a, b } => {
+            let (ra, rb) = (star.ring[a], star.ring[b]);
+            if ra == other {
+                Some(rb)
+            } else if rb == other {
+                Some(ra)
+            } else {
+                None
+            }
+        }
+        _ => None,
+    }
+}
+
+fn butterfly_odd<A: Attribute>(parent: &Level, values: &[A], out: &mut Vec<A>) {
+    let mesh = &parent.mesh;
+    let mut star = Star::default();
+    let nbs: Vec<VertexNeighbourhood> = mesh
+        .vertices()
+        .map(|v| {
+            star.gather(mesh, &parent.creases, v);
+            star.neighbourhood()
+        })
+        .collect();
+    let end = |v: VertexId| {
+        let nb = &nbs[v.idx()];
+        End { valence: nb.valence, smooth: !nb.boundary && nb.kind == VertexKind::Smooth }
+    };
+    let mut cache: std::collections::HashMap<ButterflyEdge, ButterflyMask> = Default::default();
+    for e in mesh.edges() {
+        let h = mesh.edge_half_edge(e);
+        let (va, vb) = (mesh.origin(h), mesh.dest(h));
+        let is_crease = parent.creases.is_crease(mesh, e);
+        let (edge, outer) = if is_crease {
+            star.gather(mesh, &parent.creases, va);
+            let oa = crease_continuation(&nbs[va.idx()], &star, vb);
+            star.gather(mesh, &parent.creases, vb);
+            let ob = crease_continuation(&nbs[vb.idx()], &star, va);
+            (ButterflyEdge::Crease { a_continues: oa.is_some(), b_continues: ob.is_some() }, (oa, ob))
+        } else {
+            (ButterflyEdge::Interior { a: end(va), b: end(vb) }, (None, None))
+        };
+        let mask = cache.entry(edge).or_insert_with(|| butterfly_scheme::edge_point(&edge));
+        let mut acc = A::zero()
+            .add_scaled(values[va.idx()], mask.a)
+            .add_scaled(values[vb.idx()], mask.b);
+        if let Some(t) = mesh.twin(h) {
+            if mask.c != 0.0 {
+                acc = acc.add_scaled(values[mesh.origin(mesh.prev(h)).idx()], mask.c);
+            }
+            if mask.d != 0.0 {
+                acc = acc.add_scaled(values[mesh.origin(mesh.prev(t)).idx()], mask.d);
+            }
+            if !mask.a_ring.is_empty() {
+                for (g, w) in mesh.outgoing_ccw_from(h).zip(&mask.a_ring) {
+                    acc = acc.add_scaled(values[mesh.dest(g).idx()], *w);
+                }
+            }
+            if !mask.b_ring.is_empty() {
+                for (g, w) in mesh.outgoing_ccw_from(t).zip(&mask.b_ring) {
+                    acc = acc.add_scaled(values[mesh.dest(g).idx()], *w);
+                }
+            }
+        }
+        if let Some(oa) = outer.0 {
+            acc = acc.add_scaled(values[oa.idx()], mask.a_outer);
+        }
+        if let Some(ob) = outer.1 {
+            acc = acc.add_scaled(values[ob.idx()], mask.b_outer);
+        }
+        out.push(acc);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use subtrace_fixtures as fx;
+    use subtrace_mesh::BuildOptions;
+
+    fn mesh(s: &fx::Soup) -> HalfEdgeMesh {
+        HalfEdgeMesh::build(&s.positions, &s.triangles, &BuildOptions::default()).unwrap().0
+    }
+
+    #[test]
+    fn topology_is_canonical_and_valid() {
+        let m = mesh(&fx::tetrahedron());
+        let s = refine_uniform(&m, Scheme::Loop, 2, &Creases::none());
+        let l1 = &s.levels()[1].mesh;
+        l1.validate().unwrap();
+        assert_eq!((l1.num_vertices(), l1.num_faces(), l1.num_edges()), (10, 16, 24));
+        // Face 0 of the tetrahedron is (0, 1, 2); edges in (min, max) order: 01 02 03 12 13 23.
+        let tris: Vec<[u32; 3]> = l1.triangles().take(4).collect();
+        assert_eq!(tris, vec![[0, 4, 5], [4, 1, 7], [5, 7, 2], [4, 7, 5]]);
+        assert!(s.finest().mesh.is_closed());
+    }
+
+    #[test]
+    fn butterfly_keeps_old_vertices_and_loop_smooths_them() {
+        let m = mesh(&fx::octahedron());
+        let b = refine_uniform(&m, Scheme::Butterfly, 1, &Creases::none());
+        assert_eq!(&b.finest().mesh.positions()[..6], m.positions());
+        let l = refine_uniform(&m, Scheme::Loop, 1, &Creases::none());
+        assert_ne!(&l.finest().mesh.positions()[..6], m.positions());
+    }
+
+    #[test]
+    fn interpolate_matches_positions_for_f64_and_f32() {
+        let m = mesh(&fx::icosahedron());
+        for scheme in [Scheme::Loop, Scheme::Butterfly] {
+            let s = refine_uniform(&m, scheme, 3, &Creases::none());
+            let p = s.interpolate(m.positions());
+            assert_eq!(p, s.finest().mesh.positions());
+            let base32: Vec<glam::Vec3> = m.positions().iter().map(|p| p.as_vec3()).collect();
+            let p32 = s.interpolate(&base32);
+            for (a, b) in p32.iter().zip(&p) {
+                assert!((a.as_dvec3() - *b).length() < 1e-5);
+            }
+            // A constant colour stays constant (weights sum to one).
+            let col = s.interpolate(&vec![[0.25f32, 0.5, 1.0]; 12]);
+            assert!(col.iter().all(|c| (c[0] - 0.25).abs() < 1e-6 && (c[2] - 1.0).abs() < 1e-6));
+        }
+    }
+}
