@@ -1,6 +1,7 @@
 //! The `subtrace` command line: arguments (clap) and dispatch to one file per subcommand.
 
 pub mod info;
+pub mod subdivide;
 
 use clap::{Parser, Subcommand};
 
@@ -21,6 +22,8 @@ pub enum Command {
     /// Describe a mesh: counts, boundary loops, components, genus, valences, bounding box,
     /// and what was repaired while building its half-edge mesh.
     Info(info::InfoArgs),
+    /// Subdivide a mesh uniformly with Loop or the modified butterfly and write it.
+    Subdivide(subdivide::SubdivideArgs),
 }
 
 /// Runs a parsed command line.
@@ -31,5 +34,6 @@ pub enum Command {
 pub fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
         Command::Info(args) => info::run(&args),
+        Command::Subdivide(args) => subdivide::run(&args),
     }
 }

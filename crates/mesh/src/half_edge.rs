@@ -75,6 +75,33 @@ impl HalfEdgeMesh {
         Self::from_raw(positions, corners, twins)
     }
 
+    /// Assembles a mesh from every one of its arrays, for refinement code that derives them
+    /// all by index arithmetic: the corners and twins as in
+    /// [`HalfEdgeMesh::from_connectivity`], one outgoing half-edge per vertex (the boundary
+    /// one on the boundary), the edge of every half-edge, and the representative half-edge of
+    /// every edge (the only one on the boundary, else the lower-numbered), edges in
+    /// `(min, max)` order. Nothing is derived or repaired; the result is checked with
+    /// [`HalfEdgeMesh::validate`] in debug builds.
+    pub fn from_parts(
+        positions: Vec<DVec3>,
+        corners: Vec<u32>,
+        twins: Vec<u32>,
+        outgoing: Vec<u32>,
+        edge_of: Vec<u32>,
+        edges: Vec<u32>,
+    ) -> Self {
+        let mesh = Self {
+            positions,
+            corners,
+            twins,
+            outgoing,
+            edge_of,
+            edges,
+        };
+        debug_assert!(mesh.validate().is_ok(), "from_parts: {:?}", mesh.validate());
+        mesh
+    }
+
     /// The twin value that marks a boundary half-edge in [`HalfEdgeMesh::from_connectivity`].
     pub const NO_TWIN: u32 = INVALID;
 
@@ -93,20 +120,7 @@ impl HalfEdgeMesh {
             }
         }
         let (edge_of, edges) = number_edges(n, &corners, &twins);
-        let mesh = Self {
-            positions,
-            corners,
-            twins,
-            outgoing,
-            edge_of,
-            edges,
-        };
-        debug_assert!(
-            mesh.validate().is_ok(),
-            "from_connectivity: {:?}",
-            mesh.validate()
-        );
-        mesh
+        Self::from_parts(positions, corners, twins, outgoing, edge_of, edges)
     }
 
     // ----- sizes -------------------------------------------------------------------------
@@ -422,43 +436,57 @@ impl Iterator for OneRing<'_> {
 }
 
 /// Numbers the undirected edges in `(min, max)` order by a counting sort on the smaller end
-/// and a sort of each (small) bucket on the larger end. Returns `(edge_of, edges)`.
+/// and an insertion sort of each (small) bucket on the larger end. Returns
+/// `(edge_of, edges)`.
 pub(crate) fn number_edges(
     num_vertices: usize,
     corners: &[u32],
     twins: &[u32],
 ) -> (Vec<u32>, Vec<u32>) {
-    let is_rep = |h: usize| twins[h] == INVALID || (h as u32) < twins[h];
-    let ends = |h: usize| {
-        let (a, b) = (corners[h], corners[next_index(h as u32) as usize]);
-        (a.min(b), a.max(b))
-    };
+    let nh = corners.len();
+    // Pass 1: count representatives per smaller end.
     let mut start = vec![0u32; num_vertices + 1];
-    for h in (0..corners.len()).filter(|&h| is_rep(h)) {
-        start[ends(h).0 as usize + 1] += 1;
+    for h in 0..nh {
+        let t = twins[h];
+        if t == INVALID || (h as u32) < t {
+            let (a, b) = (corners[h], corners[next_he(h)]);
+            start[a.min(b) as usize + 1] += 1;
+        }
     }
     for i in 0..num_vertices {
         start[i + 1] += start[i];
     }
     let num_edges = start[num_vertices] as usize;
-    let mut edges = vec![0u32; num_edges];
+    // Pass 2: place (larger end, half-edge) pairs in their buckets.
+    let mut slots: Vec<(u32, u32)> = vec![(0, 0); num_edges];
     let mut fill = start.clone();
-    for h in (0..corners.len()).filter(|&h| is_rep(h)) {
-        let slot = &mut fill[ends(h).0 as usize];
-        edges[*slot as usize] = h as u32;
-        *slot += 1;
-    }
-    for v in 0..num_vertices {
-        let bucket = &mut edges[start[v] as usize..start[v + 1] as usize];
-        if bucket.len() > 1 {
-            bucket.sort_unstable_by_key(|&h| ends(h as usize).1);
+    for h in 0..nh {
+        let t = twins[h];
+        if t == INVALID || (h as u32) < t {
+            let (a, b) = (corners[h], corners[next_he(h)]);
+            let slot = &mut fill[a.min(b) as usize];
+            slots[*slot as usize] = (a.max(b), h as u32);
+            *slot += 1;
         }
     }
-    let mut edge_of = vec![INVALID; corners.len()];
+    // Pass 3: order each bucket by the larger end.
+    for v in 0..num_vertices {
+        let bucket = &mut slots[start[v] as usize..start[v + 1] as usize];
+        for i in 1..bucket.len() {
+            let mut j = i;
+            while j > 0 && bucket[j - 1].0 > bucket[j].0 {
+                bucket.swap(j - 1, j);
+                j -= 1;
+            }
+        }
+    }
+    let mut edge_of = vec![INVALID; nh];
+    let edges: Vec<u32> = slots.iter().map(|&(_, h)| h).collect();
     for (e, &h) in edges.iter().enumerate() {
         edge_of[h as usize] = e as u32;
-        if twins[h as usize] != INVALID {
-            edge_of[twins[h as usize] as usize] = e as u32;
+        let t = twins[h as usize];
+        if t != INVALID {
+            edge_of[t as usize] = e as u32;
         }
     }
     (edge_of, edges)

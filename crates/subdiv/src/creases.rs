@@ -15,7 +15,10 @@ pub struct Creases {
 
 impl Default for Creases {
     fn default() -> Self {
-        Self { tagged: Vec::new(), sharp_boundary_corners: true }
+        Self {
+            tagged: Vec::new(),
+            sharp_boundary_corners: true,
+        }
     }
 }
 
@@ -54,13 +57,23 @@ impl Creases {
 
     /// From one flag per edge.
     pub fn from_flags(tagged: Vec<bool>) -> Self {
-        let tagged = if tagged.iter().any(|&t| t) { tagged } else { Vec::new() };
-        Self { tagged, ..Self::default() }
+        let tagged = if tagged.iter().any(|&t| t) {
+            tagged
+        } else {
+            Vec::new()
+        };
+        Self {
+            tagged,
+            ..Self::default()
+        }
     }
 
     /// The same corner rule with other tagged edges (for the next level of a refinement).
     pub fn with_flags(&self, tagged: Vec<bool>) -> Self {
-        Self { sharp_boundary_corners: self.sharp_boundary_corners, ..Self::from_flags(tagged) }
+        Self {
+            sharp_boundary_corners: self.sharp_boundary_corners,
+            ..Self::from_flags(tagged)
+        }
     }
 
     /// Tags every interior edge whose dihedral angle (the angle between its two face
@@ -74,7 +87,10 @@ impl Creases {
                 let Some(t) = mesh.twin(h) else {
                     return false;
                 };
-                let (n1, n2) = (mesh.face_normal(mesh.face(h)), mesh.face_normal(mesh.face(t)));
+                let (n1, n2) = (
+                    mesh.face_normal(mesh.face(h)),
+                    mesh.face_normal(mesh.face(t)),
+                );
                 match (n1.try_normalize(), n2.try_normalize()) {
                     (Some(a), Some(b)) => a.dot(b) < cos_limit,
                     _ => false,
@@ -108,6 +124,10 @@ impl Creases {
 
     /// The tagged edges.
     pub fn edges(&self) -> impl Iterator<Item = EdgeId> + '_ {
-        self.tagged.iter().enumerate().filter(|(_, t)| **t).map(|(e, _)| EdgeId::new(e))
+        self.tagged
+            .iter()
+            .enumerate()
+            .filter(|(_, t)| **t)
+            .map(|(e, _)| EdgeId::new(e))
     }
 }

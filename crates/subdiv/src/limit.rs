@@ -5,10 +5,9 @@ use glam::DVec3;
 use subtrace_mesh::{HalfEdgeMesh, VertexId};
 
 use crate::attribute::Attribute;
-use crate::creases::Creases;
+use crate::scheme::VertexKind;
 use crate::scheme::loop_scheme::{self, TangentMasks};
-use crate::scheme::{VertexKind, VertexMask};
-use crate::star::Star;
+use crate::star::{Star, ValenceTable, ring_sum};
 use crate::uniform::Level;
 
 /// Loop limit values (positions or any attribute) of every vertex of `level`.
@@ -17,14 +16,23 @@ use crate::uniform::Level;
 ///
 /// If `values.len()` is not the level's vertex count.
 pub fn loop_limit_values<A: Attribute>(level: &Level, values: &[A]) -> Vec<A> {
-    assert_eq!(values.len(), level.mesh.num_vertices());
+    let mesh = &level.mesh;
+    assert_eq!(values.len(), mesh.num_vertices());
+    let no_tags = level.creases.is_empty();
     let mut star = Star::default();
     let mut ring: Vec<A> = Vec::new();
-    level
-        .mesh
-        .vertices()
+    let mut chis = ValenceTable::new(loop_scheme::chi);
+    mesh.vertices()
         .map(|v| {
-            star.gather(&level.mesh, &level.creases, v);
+            if no_tags && !mesh.is_boundary_vertex(v) {
+                // Fast path: smooth interior vertex, (1 − nχ) v + χ Σ v_j.
+                let (sum, n) = ring_sum(mesh, v, values);
+                let chi = chis.get(n);
+                return A::zero()
+                    .add_scaled(values[v.idx()], 1.0 - n as f64 * chi)
+                    .add_scaled(sum, chi);
+            }
+            star.gather(mesh, &level.creases, v);
             if star.ring.is_empty() {
                 return values[v.idx()];
             }
@@ -52,7 +60,9 @@ pub fn loop_limit_normal(mesh: &HalfEdgeMesh, star: &Star, v: VertexId) -> DVec3
     let center = p[v.idx()];
     let nb = star.neighbourhood();
     let n = match nb.kind {
-        VertexKind::Smooth if !nb.boundary => apply_tangents(&loop_scheme::interior_tangents(ring.len()), center, &ring),
+        VertexKind::Smooth if !nb.boundary => {
+            apply_tangents(&loop_scheme::interior_tangents(ring.len()), center, &ring)
+        }
         VertexKind::Crease { a, b } if nb.boundary => {
             debug_assert_eq!((a, b), (0, ring.len() - 1));
             sector_normal(center, &ring)
@@ -60,11 +70,13 @@ pub fn loop_limit_normal(mesh: &HalfEdgeMesh, star: &Star, v: VertexId) -> DVec3
         VertexKind::Crease { a, b } => {
             let first: Vec<DVec3> = ring[a..=b].to_vec();
             let second: Vec<DVec3> = ring[b..].iter().chain(&ring[..=a]).copied().collect();
-            sector_normal(center, &first).normalize_or_zero() + sector_normal(center, &second).normalize_or_zero()
+            sector_normal(center, &first).normalize_or_zero()
+                + sector_normal(center, &second).normalize_or_zero()
         }
         _ => fan_normal(mesh, v),
     };
-    n.try_normalize().unwrap_or_else(|| fan_normal(mesh, v).normalize_or_zero())
+    n.try_normalize()
+        .unwrap_or_else(|| fan_normal(mesh, v).normalize_or_zero())
 }
 
 fn sector_normal(center: DVec3, sector: &[DVec3]) -> DVec3 {
@@ -76,7 +88,9 @@ fn sector_normal(center: DVec3, sector: &[DVec3]) -> DVec3 {
 
 /// The area-weighted sum of the normals of the faces around `v` (unnormalised).
 fn fan_normal(mesh: &HalfEdgeMesh, v: VertexId) -> DVec3 {
-    mesh.outgoing_ccw(v).map(|h| mesh.face_normal(mesh.face(h))).sum()
+    mesh.outgoing_ccw(v)
+        .map(|h| mesh.face_normal(mesh.face(h)))
+        .sum()
 }
 
 /// Unit Loop limit normals of every vertex of `level`, oriented with the faces.
@@ -102,11 +116,4 @@ pub fn gouraud_normals(mesh: &HalfEdgeMesh) -> Vec<DVec3> {
         }
     }
     n.into_iter().map(|x| x.normalize_or_zero()).collect()
-}
-
-/// The Loop limit mask of a vertex of `mesh` with the given creases (for callers that work
-/// on one vertex at a time).
-pub fn loop_limit_mask(mesh: &HalfEdgeMesh, creases: &Creases, v: VertexId, star: &mut Star) -> VertexMask {
-    star.gather(mesh, creases, v);
-    loop_scheme::limit_position(&star.neighbourhood())
 }

@@ -3,6 +3,8 @@
 
 use subtrace_mesh::{EdgeId, HalfEdgeMesh, VertexId};
 
+use crate::attribute::Attribute;
+
 use crate::creases::Creases;
 use crate::scheme::VertexNeighbourhood;
 
@@ -52,6 +54,51 @@ impl Star {
 
     /// The neighbourhood description of the gathered vertex.
     pub fn neighbourhood(&self) -> VertexNeighbourhood {
-        VertexNeighbourhood::classify(self.ring.len(), self.boundary, &self.creases, self.sharp_boundary_corners)
+        VertexNeighbourhood::classify(
+            self.ring.len(),
+            self.boundary,
+            &self.creases,
+            self.sharp_boundary_corners,
+        )
+    }
+}
+
+/// The sum of the values of `v`'s ring neighbours and their number, without gathering the
+/// ring: the fast path of smooth interior vertices.
+#[inline]
+pub fn ring_sum<A: Attribute>(mesh: &HalfEdgeMesh, v: VertexId, values: &[A]) -> (A, usize) {
+    let mut sum = A::zero();
+    let mut n = 0usize;
+    for h in mesh.outgoing_ccw(v) {
+        sum = sum.add_scaled(values[mesh.dest(h).idx()], 1.0);
+        n += 1;
+    }
+    (sum, n)
+}
+
+/// A per-valence weight, computed once per valence seen (Loop's `beta`, `chi`).
+#[derive(Debug)]
+pub struct ValenceTable {
+    weights: Vec<f64>,
+    weight: fn(usize) -> f64,
+}
+
+impl ValenceTable {
+    /// A table of `weight(n)`.
+    pub fn new(weight: fn(usize) -> f64) -> Self {
+        Self {
+            weights: Vec::new(),
+            weight,
+        }
+    }
+
+    /// `weight(n)`.
+    #[inline]
+    pub fn get(&mut self, n: usize) -> f64 {
+        if n >= self.weights.len() {
+            let f = self.weight;
+            self.weights.extend((self.weights.len()..=n).map(f));
+        }
+        self.weights[n]
     }
 }

@@ -19,7 +19,7 @@ use crate::limit;
 use crate::scheme::butterfly_scheme::{self, ButterflyEdge, ButterflyMask, End};
 use crate::scheme::loop_scheme;
 use crate::scheme::{Scheme, VertexKind, VertexNeighbourhood};
-use crate::star::Star;
+use crate::star::{Star, ValenceTable, ring_sum};
 
 /// One level of a refinement: its mesh (with positions) and its tagged creases.
 #[derive(Clone, Debug)]
@@ -48,22 +48,33 @@ pub struct UniformSubdivision {
 /// let s = refine_uniform(&mesh, Scheme::Loop, 3, &Creases::none());
 /// assert_eq!(s.finest().mesh.num_faces(), 4 * 64);
 /// ```
-pub fn refine_uniform(mesh: &HalfEdgeMesh, scheme: Scheme, levels: usize, creases: &Creases) -> UniformSubdivision {
+pub fn refine_uniform(
+    mesh: &HalfEdgeMesh,
+    scheme: Scheme,
+    levels: usize,
+    creases: &Creases,
+) -> UniformSubdivision {
     let mut all = Vec::with_capacity(levels + 1);
-    all.push(Level { mesh: mesh.clone(), creases: creases.clone() });
+    all.push(Level {
+        mesh: mesh.clone(),
+        creases: creases.clone(),
+    });
     for _ in 0..levels {
         let parent = all.last().expect("level 0 exists");
         let child = refine_level(parent, scheme);
         all.push(child);
     }
-    UniformSubdivision { scheme, levels: all }
+    UniformSubdivision {
+        scheme,
+        levels: all,
+    }
 }
 
 /// One level of refinement: topology, positions and creases of the child.
 pub fn refine_level(parent: &Level, scheme: Scheme) -> Level {
-    let (corners, twins) = refine_topology(&parent.mesh);
+    let topology = refine_topology(&parent.mesh);
     let positions = subdivide_values(parent, scheme, parent.mesh.positions());
-    let mesh = HalfEdgeMesh::from_connectivity(positions, corners, twins);
+    let mesh = topology.into_mesh(positions);
     let creases = child_creases(parent, &mesh);
     Level { mesh, creases }
 }
@@ -91,7 +102,11 @@ impl UniformSubdivision {
     ///
     /// If `base.len()` is not the base mesh's vertex count.
     pub fn interpolate<A: Attribute>(&self, base: &[A]) -> Vec<A> {
-        assert_eq!(base.len(), self.levels[0].mesh.num_vertices(), "one value per base vertex");
+        assert_eq!(
+            base.len(),
+            self.levels[0].mesh.num_vertices(),
+            "one value per base vertex"
+        );
         let mut values = base.to_vec();
         for level in &self.levels[..self.levels.len() - 1] {
             values = subdivide_values(level, self.scheme, &values);
@@ -130,31 +145,65 @@ pub fn child_halves(h: usize) -> (usize, usize) {
     (12 * f + FIRST[j], 12 * f + SECOND[j])
 }
 
-/// The child topology of one 1-to-4 split of every face: `(corners, twins)` in the layout of
-/// [`HalfEdgeMesh::from_connectivity`], numbered canonically (module docs).
-pub fn refine_topology(parent: &HalfEdgeMesh) -> (Vec<u32>, Vec<u32>) {
-    let nv = parent.num_vertices() as u32;
+/// The child connectivity of one 1-to-4 split of every face, every array of
+/// [`HalfEdgeMesh::from_parts`], numbered canonically (module docs).
+#[derive(Clone, Debug)]
+pub struct ChildTopology {
+    /// Origin of every child half-edge.
+    pub corners: Vec<u32>,
+    /// Twin of every child half-edge ([`HalfEdgeMesh::NO_TWIN`] on the boundary).
+    pub twins: Vec<u32>,
+    /// One outgoing half-edge per child vertex.
+    pub outgoing: Vec<u32>,
+    /// Edge of every child half-edge.
+    pub edge_of: Vec<u32>,
+    /// Representative half-edge of every child edge, in `(min, max)` order.
+    pub edges: Vec<u32>,
+}
+
+impl ChildTopology {
+    /// The child mesh with these arrays and `positions`.
+    pub fn into_mesh(self, positions: Vec<DVec3>) -> HalfEdgeMesh {
+        HalfEdgeMesh::from_parts(
+            positions,
+            self.corners,
+            self.twins,
+            self.outgoing,
+            self.edge_of,
+            self.edges,
+        )
+    }
+}
+
+/// Refines the connectivity of `parent` by index arithmetic: linear passes in face or edge
+/// order, no hashing, no sort.
+///
+/// The child's edges in `(min, max)` order are: first, for every even vertex `v` in order,
+/// the halves `(v, V + e)` of the parent edges `e` at `v`, by `e`; then the interior edges
+/// `(V + e, V + e')` of the child faces, by `(e, e')`.
+pub fn refine_topology(parent: &HalfEdgeMesh) -> ChildTopology {
+    let nv = parent.num_vertices();
+    let ne = parent.num_edges();
     let nf = parent.num_faces();
     let pc = parent.corner_indices();
+    let none = HalfEdgeMesh::NO_TWIN;
     let mut corners = vec![0u32; 12 * nf];
-    let mut twins = vec![HalfEdgeMesh::NO_TWIN; 12 * nf];
+    let mut twins = vec![none; 12 * nf];
     for f in 0..nf {
         let (a, b, c) = (pc[3 * f], pc[3 * f + 1], pc[3 * f + 2]);
         let he = |j: usize| HalfEdgeId::new(3 * f + j);
-        let ab = nv + parent.edge(he(0)).0;
-        let bc = nv + parent.edge(he(1)).0;
-        let ca = nv + parent.edge(he(2)).0;
+        let ab = nv as u32 + parent.edge(he(0)).0;
+        let bc = nv as u32 + parent.edge(he(1)).0;
+        let ca = nv as u32 + parent.edge(he(2)).0;
         let o = 12 * f;
         corners[o..o + 12].copy_from_slice(&[a, ab, ca, ab, b, bc, ca, bc, c, ab, bc, ca]);
         let o32 = o as u32;
-        // Interior twins.
         twins[o + 1] = o32 + 11;
         twins[o + 11] = o32 + 1;
         twins[o + 5] = o32 + 9;
         twins[o + 9] = o32 + 5;
         twins[o + 6] = o32 + 10;
         twins[o + 10] = o32 + 6;
-        // Across parent edges.
         for j in 0..3 {
             if let Some(t) = parent.twin(he(j)) {
                 let (first, second) = child_halves(3 * f + j);
@@ -164,7 +213,119 @@ pub fn refine_topology(parent: &HalfEdgeMesh) -> (Vec<u32>, Vec<u32>) {
             }
         }
     }
-    (corners, twins)
+
+    let mut edge_of = vec![none; 12 * nf];
+    let mut edges = vec![u32::MAX; 2 * ne + 3 * nf];
+    let pe = |h: usize| parent.edge(HalfEdgeId::new(h)).0 as usize;
+    let next = |h: usize| if h % 3 == 2 { h - 2 } else { h + 1 };
+    let prev = |h: usize| if h.is_multiple_of(3) { h + 2 } else { h - 1 };
+
+    // Halves. The ends of every parent edge, written in half-edge order.
+    let mut ends = vec![(0u32, 0u32); ne];
+    for h in 0..3 * nf {
+        let t = parent.twin(HalfEdgeId::new(h));
+        if t.is_none_or(|t| h < t.idx()) {
+            let (a, b) = (pc[h], pc[next(h)]);
+            ends[pe(h)] = (a.min(b), a.max(b));
+        }
+    }
+    // Per even vertex, its parent edges by id: offsets, then each edge's rank at both ends.
+    let mut offset = vec![0u32; nv + 1];
+    let mut as_max = vec![0u32; nv];
+    for &(a, b) in &ends {
+        offset[a as usize + 1] += 1;
+        offset[b as usize + 1] += 1;
+        as_max[b as usize] += 1;
+    }
+    for v in 0..nv {
+        offset[v + 1] += offset[v];
+    }
+    let mut seen = vec![0u32; nv];
+    let mut seen_min = as_max; // edges at v where v is the smaller end come after the others
+    let mut half_ids = vec![(0u32, 0u32); ne]; // child edge ids of (lo, m) and (hi, m)
+    for (e, &(a, b)) in ends.iter().enumerate() {
+        let lo = offset[a as usize] + seen_min[a as usize];
+        seen_min[a as usize] += 1;
+        let hi = offset[b as usize] + seen[b as usize];
+        seen[b as usize] += 1;
+        half_ids[e] = (lo, hi);
+    }
+    drop(ends);
+    for h in 0..3 * nf {
+        let (lo, hi) = half_ids[pe(h)];
+        let (first, second) = child_halves(h);
+        // The half from h's origin to the edge point lies on the edge at h's origin.
+        let (id_first, id_second) = if pc[h] < pc[next(h)] {
+            (lo, hi)
+        } else {
+            (hi, lo)
+        };
+        edge_of[first] = id_first;
+        edge_of[second] = id_second;
+        edges[id_first as usize] = edges[id_first as usize].min(first as u32);
+        edges[id_second as usize] = edges[id_second as usize].min(second as u32);
+    }
+    drop(half_ids);
+
+    // Interior edges (V + x, V + y), x < y: after all halves, by x then y. The other interior
+    // edges with smaller end x lie in the two faces at parent edge x.
+    let first_interior = 2 * ne;
+    // (rep child half-edge, its twin, parent half-edge of one end, of the other end) per
+    // interior edge of face f: ab-ca, bc-ab, ca-bc.
+    let interior = |f: usize| {
+        let h = 3 * f;
+        [
+            (12 * f + 1, 12 * f + 11, h, h + 2),
+            (12 * f + 5, 12 * f + 9, h + 1, h),
+            (12 * f + 6, 12 * f + 10, h + 2, h + 1),
+        ]
+    };
+    let mut count = vec![0u32; ne + 1];
+    for f in 0..nf {
+        for (_, _, hx, hy) in interior(f) {
+            count[pe(hx).min(pe(hy)) + 1] += 1;
+        }
+    }
+    for e in 0..ne {
+        count[e + 1] += count[e];
+    }
+    for f in 0..nf {
+        for (rep, twin, hx, hy) in interior(f) {
+            let (ex, ey) = (pe(hx), pe(hy));
+            let (x, y, hmin) = if ex < ey { (ex, ey, hx) } else { (ey, ex, hy) };
+            // Interior edges (x, z) with x < z < y: in this face z is the third edge; across x
+            // (if it has a twin face) the two other edges of that face.
+            let third = pe(3 * f + (3 - (hx % 3) - (hy % 3)));
+            let mut rank = u32::from(third > x && third < y);
+            if let Some(t) = parent.twin(HalfEdgeId::new(hmin)) {
+                let t = t.idx();
+                for z in [pe(next(t)), pe(prev(t))] {
+                    rank += u32::from(z > x && z < y);
+                }
+            }
+            let id = first_interior + (count[x] + rank) as usize;
+            edge_of[rep] = id as u32;
+            edge_of[twin] = id as u32;
+            edges[id] = rep as u32;
+        }
+    }
+
+    let mut outgoing = vec![none; nv + ne];
+    for v in parent.vertices() {
+        if let Some(h) = parent.outgoing(v) {
+            outgoing[v.idx()] = child_halves(h.idx()).0 as u32;
+        }
+    }
+    for e in parent.edges() {
+        outgoing[nv + e.idx()] = child_halves(parent.edge_half_edge(e).idx()).1 as u32;
+    }
+    ChildTopology {
+        corners,
+        twins,
+        outgoing,
+        edge_of,
+        edges,
+    }
 }
 
 /// Tagged creases of the child: both halves of every tagged parent edge.
@@ -208,23 +369,19 @@ pub fn subdivide_values<A: Attribute>(parent: &Level, scheme: Scheme, values: &[
 fn loop_even<A: Attribute>(parent: &Level, values: &[A], out: &mut Vec<A>) {
     let mesh = &parent.mesh;
     let no_tags = parent.creases.is_empty();
-    let mut betas: Vec<f64> = Vec::new();
+    let mut betas = ValenceTable::new(loop_scheme::beta);
     let mut star = Star::default();
     let mut ring_values: Vec<A> = Vec::new();
     for v in mesh.vertices() {
         if no_tags && !mesh.is_boundary_vertex(v) {
-            // Fast path: smooth interior vertex.
-            let mut sum = A::zero();
-            let mut n = 0usize;
-            for h in mesh.outgoing_ccw(v) {
-                sum = sum.add_scaled(values[mesh.dest(h).idx()], 1.0);
-                n += 1;
-            }
-            if n >= betas.len() {
-                betas.extend((betas.len()..=n).map(|k| if k == 0 { 0.0 } else { loop_scheme::beta(k) }));
-            }
-            let b = betas[n];
-            out.push(A::zero().add_scaled(values[v.idx()], 1.0 - n as f64 * b).add_scaled(sum, b));
+            // Fast path: smooth interior vertex, (1 − nβ) v + β Σ v_j.
+            let (sum, n) = ring_sum(mesh, v, values);
+            let b = betas.get(n);
+            out.push(
+                A::zero()
+                    .add_scaled(values[v.idx()], 1.0 - n as f64 * b)
+                    .add_scaled(sum, b),
+            );
             continue;
         }
         star.gather(mesh, &parent.creases, v);
@@ -259,7 +416,11 @@ fn loop_odd<A: Attribute>(parent: &Level, values: &[A], out: &mut Vec<A>) {
                         .add_scaled(d, smooth.opposite),
                 );
             }
-            _ => out.push(A::zero().add_scaled(a, crease.ends).add_scaled(b, crease.ends)),
+            _ => out.push(
+                A::zero()
+                    .add_scaled(a, crease.ends)
+                    .add_scaled(b, crease.ends),
+            ),
         }
     }
 }
@@ -294,7 +455,10 @@ fn butterfly_odd<A: Attribute>(parent: &Level, values: &[A], out: &mut Vec<A>) {
         .collect();
     let end = |v: VertexId| {
         let nb = &nbs[v.idx()];
-        End { valence: nb.valence, smooth: !nb.boundary && nb.kind == VertexKind::Smooth }
+        End {
+            valence: nb.valence,
+            smooth: !nb.boundary && nb.kind == VertexKind::Smooth,
+        }
     };
     let mut cache: std::collections::HashMap<ButterflyEdge, ButterflyMask> = Default::default();
     for e in mesh.edges() {
@@ -306,11 +470,25 @@ fn butterfly_odd<A: Attribute>(parent: &Level, values: &[A], out: &mut Vec<A>) {
             let oa = crease_continuation(&nbs[va.idx()], &star, vb);
             star.gather(mesh, &parent.creases, vb);
             let ob = crease_continuation(&nbs[vb.idx()], &star, va);
-            (ButterflyEdge::Crease { a_continues: oa.is_some(), b_continues: ob.is_some() }, (oa, ob))
+            (
+                ButterflyEdge::Crease {
+                    a_continues: oa.is_some(),
+                    b_continues: ob.is_some(),
+                },
+                (oa, ob),
+            )
         } else {
-            (ButterflyEdge::Interior { a: end(va), b: end(vb) }, (None, None))
+            (
+                ButterflyEdge::Interior {
+                    a: end(va),
+                    b: end(vb),
+                },
+                (None, None),
+            )
         };
-        let mask = cache.entry(edge).or_insert_with(|| butterfly_scheme::edge_point(&edge));
+        let mask = cache
+            .entry(edge)
+            .or_insert_with(|| butterfly_scheme::edge_point(&edge));
         let mut acc = A::zero()
             .add_scaled(values[va.idx()], mask.a)
             .add_scaled(values[vb.idx()], mask.b);
@@ -349,7 +527,9 @@ mod tests {
     use subtrace_mesh::BuildOptions;
 
     fn mesh(s: &fx::Soup) -> HalfEdgeMesh {
-        HalfEdgeMesh::build(&s.positions, &s.triangles, &BuildOptions::default()).unwrap().0
+        HalfEdgeMesh::build(&s.positions, &s.triangles, &BuildOptions::default())
+            .unwrap()
+            .0
     }
 
     #[test]
@@ -358,11 +538,48 @@ mod tests {
         let s = refine_uniform(&m, Scheme::Loop, 2, &Creases::none());
         let l1 = &s.levels()[1].mesh;
         l1.validate().unwrap();
-        assert_eq!((l1.num_vertices(), l1.num_faces(), l1.num_edges()), (10, 16, 24));
+        assert_eq!(
+            (l1.num_vertices(), l1.num_faces(), l1.num_edges()),
+            (10, 16, 24)
+        );
         // Face 0 of the tetrahedron is (0, 1, 2); edges in (min, max) order: 01 02 03 12 13 23.
         let tris: Vec<[u32; 3]> = l1.triangles().take(4).collect();
         assert_eq!(tris, vec![[0, 4, 5], [4, 1, 7], [5, 7, 2], [4, 7, 5]]);
         assert!(s.finest().mesh.is_closed());
+    }
+
+    #[test]
+    fn arithmetic_edges_equal_the_generic_numbering() {
+        for soup in [
+            fx::icosphere(1),
+            fx::grid(3, 4),
+            fx::delaunay_disc(40, 3),
+            fx::torus(5, 4),
+        ] {
+            let m = mesh(&soup);
+            let t = refine_topology(&m);
+            let positions = vec![DVec3::ZERO; m.num_vertices() + m.num_edges()];
+            let generic = HalfEdgeMesh::from_connectivity(
+                positions.clone(),
+                t.corners.clone(),
+                t.twins.clone(),
+            );
+            let fast = t.into_mesh(positions);
+            fast.validate().unwrap();
+            assert_eq!(fast.num_edges(), generic.num_edges());
+            for e in generic.edges() {
+                assert_eq!(fast.edge_half_edge(e), generic.edge_half_edge(e));
+            }
+            for h in 0..generic.num_half_edges() {
+                assert_eq!(
+                    fast.edge(HalfEdgeId::new(h)),
+                    generic.edge(HalfEdgeId::new(h))
+                );
+            }
+            for v in generic.vertices() {
+                assert_eq!(fast.is_boundary_vertex(v), generic.is_boundary_vertex(v));
+            }
+        }
     }
 
     #[test]
@@ -387,8 +604,11 @@ mod tests {
                 assert!((a.as_dvec3() - *b).length() < 1e-5);
             }
             // A constant colour stays constant (weights sum to one).
-            let col = s.interpolate(&vec![[0.25f32, 0.5, 1.0]; 12]);
-            assert!(col.iter().all(|c| (c[0] - 0.25).abs() < 1e-6 && (c[2] - 1.0).abs() < 1e-6));
+            let col = s.interpolate(&[[0.25f32, 0.5, 1.0]; 12]);
+            assert!(
+                col.iter()
+                    .all(|c| (c[0] - 0.25).abs() < 1e-6 && (c[2] - 1.0).abs() < 1e-6)
+            );
         }
     }
 }

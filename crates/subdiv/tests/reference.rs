@@ -12,18 +12,29 @@ use subtrace_subdiv::{Creases, Scheme, refine_uniform};
 fn load(path: &Path) -> HalfEdgeMesh {
     let soup = io::read_mesh(path).unwrap_or_else(|e| panic!("{e}"));
     // No welding: the numbering must stay the file's.
-    let (m, report) = soup.build(&BuildOptions { weld: false, ..BuildOptions::default() }).unwrap();
+    let (m, report) = soup
+        .build(&BuildOptions {
+            weld: false,
+            ..BuildOptions::default()
+        })
+        .unwrap();
     assert!(report.is_clean(), "{}: {report:?}", path.display());
     m
 }
 
 fn diagonal(p: &[DVec3]) -> f64 {
-    let (lo, hi) = p.iter().fold((p[0], p[0]), |(lo, hi), &q| (lo.min(q), hi.max(q)));
+    let (lo, hi) = p
+        .iter()
+        .fold((p[0], p[0]), |(lo, hi), &q| (lo.min(q), hi.max(q)));
     (hi - lo).length()
 }
 
 fn compare(name: &str, got: &HalfEdgeMesh, want: &HalfEdgeMesh) {
-    assert_eq!(got.num_vertices(), want.num_vertices(), "{name}: vertex count");
+    assert_eq!(
+        got.num_vertices(),
+        want.num_vertices(),
+        "{name}: vertex count"
+    );
     assert_eq!(
         got.triangles().collect::<Vec<_>>(),
         want.triangles().collect::<Vec<_>>(),
@@ -31,7 +42,10 @@ fn compare(name: &str, got: &HalfEdgeMesh, want: &HalfEdgeMesh) {
     );
     let tol = 1e-12 * diagonal(want.positions());
     for (i, (a, b)) in got.positions().iter().zip(want.positions()).enumerate() {
-        assert!((*a - *b).abs().max_element() <= tol, "{name}: vertex {i}: {a} vs {b} (tol {tol:e})");
+        assert!(
+            (*a - *b).abs().max_element() <= tol,
+            "{name}: vertex {i}: {a} vs {b} (tol {tol:e})"
+        );
     }
 }
 
@@ -39,7 +53,9 @@ fn compare(name: &str, got: &HalfEdgeMesh, want: &HalfEdgeMesh) {
 fn cases() -> Vec<(Scheme, String, usize)> {
     let mut out = Vec::new();
     for (dir, scheme) in [("loop", Scheme::Loop), ("butterfly", Scheme::Butterfly)] {
-        for entry in std::fs::read_dir(shared_reference_dir().join(dir)).expect("shared/reference exists") {
+        for entry in
+            std::fs::read_dir(shared_reference_dir().join(dir)).expect("shared/reference exists")
+        {
             let name = entry.unwrap().file_name().into_string().unwrap();
             let stem = name.strip_suffix(".obj").unwrap();
             let (mesh, level) = stem.rsplit_once(".L").unwrap();
@@ -61,9 +77,21 @@ fn every_reference_file_is_reproduced_from_the_level_before_and_from_the_base() 
         // The reference tools move valence-2 boundary vertices with the curve rule.
         let rule = Creases::none().with_smooth_boundary_corners();
         let from_base = refine_uniform(&base, scheme, level, &rule);
-        compare(&format!("{} {mesh} L{level} from base", scheme.name()), &from_base.finest().mesh, &want);
-        let before = if level == 1 { base } else { load(&dir.join(format!("{mesh}.L{}.obj", level - 1))) };
+        compare(
+            &format!("{} {mesh} L{level} from base", scheme.name()),
+            &from_base.finest().mesh,
+            &want,
+        );
+        let before = if level == 1 {
+            base
+        } else {
+            load(&dir.join(format!("{mesh}.L{}.obj", level - 1)))
+        };
         let step = refine_uniform(&before, scheme, 1, &rule);
-        compare(&format!("{} {mesh} L{level} from L{}", scheme.name(), level - 1), &step.finest().mesh, &want);
+        compare(
+            &format!("{} {mesh} L{level} from L{}", scheme.name(), level - 1),
+            &step.finest().mesh,
+            &want,
+        );
     }
 }

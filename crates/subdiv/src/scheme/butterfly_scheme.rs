@@ -113,7 +113,10 @@ impl ButterflyMask {
         self.b *= s;
         self.c *= s;
         self.d *= s;
-        self.a_ring.iter_mut().chain(self.b_ring.iter_mut()).for_each(|w| *w *= s);
+        self.a_ring
+            .iter_mut()
+            .chain(self.b_ring.iter_mut())
+            .for_each(|w| *w *= s);
         self.a_outer *= s;
         self.b_outer *= s;
         self
@@ -139,11 +142,19 @@ pub fn one_sided_weights(k: usize) -> Vec<f64> {
 }
 
 fn one_sided_at_a(k: usize) -> ButterflyMask {
-    ButterflyMask { a: 0.75, a_ring: one_sided_weights(k), ..ButterflyMask::default() }
+    ButterflyMask {
+        a: 0.75,
+        a_ring: one_sided_weights(k),
+        ..ButterflyMask::default()
+    }
 }
 
 fn one_sided_at_b(k: usize) -> ButterflyMask {
-    ButterflyMask { b: 0.75, b_ring: one_sided_weights(k), ..ButterflyMask::default() }
+    ButterflyMask {
+        b: 0.75,
+        b_ring: one_sided_weights(k),
+        ..ButterflyMask::default()
+    }
 }
 
 /// The ten-point stencil of an edge between two regular (valence 6) vertices.
@@ -168,14 +179,29 @@ pub fn edge_point(edge: &ButterflyEdge) -> ButterflyMask {
                 (true, true) => ten_point(),
                 (false, true) => one_sided_at_a(a.valence),
                 (true, false) => one_sided_at_b(b.valence),
-                (false, false) => one_sided_at_a(a.valence).scaled_sum(one_sided_at_b(b.valence), 0.5),
+                (false, false) => {
+                    one_sided_at_a(a.valence).scaled_sum(one_sided_at_b(b.valence), 0.5)
+                }
             },
             (true, false) => one_sided_at_a(a.valence),
             (false, true) => one_sided_at_b(b.valence),
-            (false, false) => ButterflyMask { a: 0.375, b: 0.375, c: 0.125, d: 0.125, ..ButterflyMask::default() },
+            (false, false) => ButterflyMask {
+                a: 0.375,
+                b: 0.375,
+                c: 0.125,
+                d: 0.125,
+                ..ButterflyMask::default()
+            },
         },
-        ButterflyEdge::Crease { a_continues, b_continues } => {
-            let mut m = ButterflyMask { a: 9.0 / 16.0, b: 9.0 / 16.0, ..ButterflyMask::default() };
+        ButterflyEdge::Crease {
+            a_continues,
+            b_continues,
+        } => {
+            let mut m = ButterflyMask {
+                a: 9.0 / 16.0,
+                b: 9.0 / 16.0,
+                ..ButterflyMask::default()
+            };
             // Missing outer point at an end e: −1/16 (2e − other).
             if a_continues {
                 m.a_outer = -1.0 / 16.0;
@@ -205,11 +231,17 @@ mod tests {
     #[test]
     fn masks_sum_to_one_for_every_case() {
         for ka in 3..=32 {
-            assert!((0.75 + one_sided_weights(ka).iter().sum::<f64>() - 1.0).abs() < 1e-12, "K={ka}");
+            assert!(
+                (0.75 + one_sided_weights(ka).iter().sum::<f64>() - 1.0).abs() < 1e-12,
+                "K={ka}"
+            );
             for kb in 3..=32 {
                 for sa in [true, false] {
                     for sb in [true, false] {
-                        let m = edge_point(&ButterflyEdge::Interior { a: end(ka, sa), b: end(kb, sb) });
+                        let m = edge_point(&ButterflyEdge::Interior {
+                            a: end(ka, sa),
+                            b: end(kb, sb),
+                        });
                         assert!((m.weight_sum() - 1.0).abs() < 1e-12, "{ka} {kb} {sa} {sb}");
                     }
                 }
@@ -217,7 +249,10 @@ mod tests {
         }
         for ac in [true, false] {
             for bc in [true, false] {
-                let m = edge_point(&ButterflyEdge::Crease { a_continues: ac, b_continues: bc });
+                let m = edge_point(&ButterflyEdge::Crease {
+                    a_continues: ac,
+                    b_continues: bc,
+                });
                 assert!((m.weight_sum() - 1.0).abs() < 1e-12);
             }
         }
@@ -225,24 +260,49 @@ mod tests {
 
     #[test]
     fn regular_values() {
-        assert_eq!(edge_point(&ButterflyEdge::Interior { a: end(6, true), b: end(6, true) }), ten_point());
+        assert_eq!(
+            edge_point(&ButterflyEdge::Interior {
+                a: end(6, true),
+                b: end(6, true)
+            }),
+            ten_point()
+        );
         // The K-formula at K = 6 reproduces the regular butterfly's weights on one ring:
         // 3/4 on the end, 7/24 on the other end, 1/12 on c and d, −1/12 and −1/24 beyond.
         let w = one_sided_weights(6);
-        let want = [7.0 / 24.0, 1.0 / 12.0, -1.0 / 12.0, -1.0 / 24.0, -1.0 / 12.0, 1.0 / 12.0];
+        let want = [
+            7.0 / 24.0,
+            1.0 / 12.0,
+            -1.0 / 12.0,
+            -1.0 / 24.0,
+            -1.0 / 12.0,
+            1.0 / 12.0,
+        ];
         for (a, b) in w.iter().zip(want) {
             assert!((a - b).abs() < 1e-12);
         }
-        let m = edge_point(&ButterflyEdge::Crease { a_continues: true, b_continues: true });
-        assert_eq!((m.a, m.b, m.a_outer, m.b_outer), (9.0 / 16.0, 9.0 / 16.0, -1.0 / 16.0, -1.0 / 16.0));
+        let m = edge_point(&ButterflyEdge::Crease {
+            a_continues: true,
+            b_continues: true,
+        });
+        assert_eq!(
+            (m.a, m.b, m.a_outer, m.b_outer),
+            (9.0 / 16.0, 9.0 / 16.0, -1.0 / 16.0, -1.0 / 16.0)
+        );
     }
 
     #[test]
     fn swapping_the_ends_swaps_the_mask() {
         for ka in 3..=12 {
             for kb in 3..=12 {
-                let m = edge_point(&ButterflyEdge::Interior { a: end(ka, true), b: end(kb, true) });
-                let n = edge_point(&ButterflyEdge::Interior { a: end(kb, true), b: end(ka, true) });
+                let m = edge_point(&ButterflyEdge::Interior {
+                    a: end(ka, true),
+                    b: end(kb, true),
+                });
+                let n = edge_point(&ButterflyEdge::Interior {
+                    a: end(kb, true),
+                    b: end(ka, true),
+                });
                 assert_eq!((m.a, m.c, &m.a_ring), (n.b, n.d, &n.b_ring));
             }
         }

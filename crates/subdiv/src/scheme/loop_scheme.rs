@@ -10,8 +10,8 @@
 //! - Limit position, smooth: `(1 − nχ) v + χ Σ v_j`, `χ = 1 / (3/(8β) + n)`; crease:
 //!   `(a + 4v + b) / 6`; corner: `v`.
 //! - Limit tangents, smooth: `Σ cos(2πj/n) v_j` and `Σ sin(2πj/n) v_j`, whose cross product
-//!   is the normal, oriented with the faces. Crease and boundary: Hoppe et al. (1994), as
-//!   pbrt-v3's `loopsubdiv` uses them, per sector (the fan between two crease edges).
+//!   is the normal, oriented with the faces. Crease and boundary: per sector (the fan
+//!   between two crease edges), along the crease and across it ([`sector_tangents`]).
 
 use std::f64::consts::{PI, TAU};
 
@@ -22,6 +22,12 @@ pub fn beta(n: usize) -> f64 {
     let n = n as f64;
     let c = 3.0 / 8.0 + 0.25 * (TAU / n).cos();
     (5.0 / 8.0 - c * c) / n
+}
+
+/// The limit weight `chi(n) = 1 / (3/(8 beta(n)) + n)` of each ring neighbour of a smooth
+/// vertex.
+pub fn chi(n: usize) -> f64 {
+    1.0 / (3.0 / (8.0 * beta(n)) + n as f64)
 }
 
 /// The weights of an edge point: on each end and on each opposite vertex.
@@ -36,9 +42,15 @@ pub struct EdgeMask {
 /// The edge point of an edge; `crease` for boundary and tagged edges.
 pub fn edge_point(crease: bool) -> EdgeMask {
     if crease {
-        EdgeMask { ends: 0.5, opposite: 0.0 }
+        EdgeMask {
+            ends: 0.5,
+            opposite: 0.0,
+        }
     } else {
-        EdgeMask { ends: 3.0 / 8.0, opposite: 1.0 / 8.0 }
+        EdgeMask {
+            ends: 3.0 / 8.0,
+            opposite: 1.0 / 8.0,
+        }
     }
 }
 
@@ -47,10 +59,23 @@ pub fn vertex_point(nb: &VertexNeighbourhood) -> VertexMask {
     match nb.kind {
         VertexKind::Smooth => {
             let b = beta(nb.valence);
-            VertexMask { center: 1.0 - nb.valence as f64 * b, ring: RingWeights::Uniform(b) }
+            VertexMask {
+                center: 1.0 - nb.valence as f64 * b,
+                ring: RingWeights::Uniform(b),
+            }
         }
-        VertexKind::Crease { a, b } => VertexMask { center: 0.75, ring: RingWeights::Two { a, b, weight: 0.125 } },
-        VertexKind::Corner => VertexMask { center: 1.0, ring: RingWeights::None },
+        VertexKind::Crease { a, b } => VertexMask {
+            center: 0.75,
+            ring: RingWeights::Two {
+                a,
+                b,
+                weight: 0.125,
+            },
+        },
+        VertexKind::Corner => VertexMask {
+            center: 1.0,
+            ring: RingWeights::None,
+        },
     }
 }
 
@@ -60,12 +85,23 @@ pub fn limit_position(nb: &VertexNeighbourhood) -> VertexMask {
         VertexKind::Smooth => {
             let n = nb.valence as f64;
             let chi = 1.0 / (3.0 / (8.0 * beta(nb.valence)) + n);
-            VertexMask { center: 1.0 - n * chi, ring: RingWeights::Uniform(chi) }
+            VertexMask {
+                center: 1.0 - n * chi,
+                ring: RingWeights::Uniform(chi),
+            }
         }
-        VertexKind::Crease { a, b } => {
-            VertexMask { center: 4.0 / 6.0, ring: RingWeights::Two { a, b, weight: 1.0 / 6.0 } }
-        }
-        VertexKind::Corner => VertexMask { center: 1.0, ring: RingWeights::None },
+        VertexKind::Crease { a, b } => VertexMask {
+            center: 4.0 / 6.0,
+            ring: RingWeights::Two {
+                a,
+                b,
+                weight: 1.0 / 6.0,
+            },
+        },
+        VertexKind::Corner => VertexMask {
+            center: 1.0,
+            ring: RingWeights::None,
+        },
     }
 }
 
@@ -83,15 +119,31 @@ pub struct TangentMasks {
 pub fn interior_tangents(n: usize) -> TangentMasks {
     let angle = |j: usize| TAU * j as f64 / n as f64;
     TangentMasks {
-        first: VertexMask { center: 0.0, ring: RingWeights::Dense((0..n).map(|j| angle(j).cos()).collect()) },
-        second: VertexMask { center: 0.0, ring: RingWeights::Dense((0..n).map(|j| angle(j).sin()).collect()) },
+        first: VertexMask {
+            center: 0.0,
+            ring: RingWeights::Dense((0..n).map(|j| angle(j).cos()).collect()),
+        },
+        second: VertexMask {
+            center: 0.0,
+            ring: RingWeights::Dense((0..n).map(|j| angle(j).sin()).collect()),
+        },
     }
 }
 
 /// The limit tangents of a *sector*: a fan whose ring (positions `0..k`, counter-clockwise)
-/// starts and ends on crease edges, as at a boundary vertex with `k` neighbours. Hoppe et
-/// al. (1994): along the crease `r_0 − r_{k−1}`, across it a mask that depends on `k`.
-/// `None` for `k < 2`.
+/// starts and ends on crease edges, as at a boundary vertex with `k` neighbours. `None`
+/// for `k < 2`.
+///
+/// Along the crease: `r_0 − r_{k−1}` (the curve's tangent, eigenvalue 1/2). Across it: the
+/// left eigenvector of the sector's subdivision matrix under *these* rules (crease vertex
+/// `3/4, 1/8, 1/8`, crease edges `1/2, 1/2`, smooth edges `3/8, 3/8, 1/8, 1/8`) for the
+/// eigenvalue `λ = 3/8 + 1/4 cos θ`, `θ = π/(k − 1)`: weight `sin(iθ)` on the interior
+/// neighbour `i`, and on the vertex and on each crease neighbour the solution of the two
+/// equations its columns give, `(λ − 1/2) l_0 − l_v/8 = sin θ / 8` and
+/// `−l_0 + (λ − 3/4) l_v = 3/8 Σ sin(iθ)` (derived in the notes of the schemes issue).
+/// Hoppe et al.'s published mask (pbrt-v3 uses it) belongs to their modified boundary rules
+/// and agrees with this one only for `k = 3, 4`. For `k = 2` (a corner, when corners are not
+/// kept sharp) the across mask is `r_0 + r_1 − 2v`.
 pub fn sector_tangents(k: usize) -> Option<TangentMasks> {
     if k < 2 {
         return None;
@@ -99,24 +151,29 @@ pub fn sector_tangents(k: usize) -> Option<TangentMasks> {
     let mut along = vec![0.0; k];
     along[0] += 1.0;
     along[k - 1] -= 1.0;
-    let (across_center, across) = match k {
-        2 => (-2.0, vec![1.0, 1.0]),
-        3 => (-1.0, vec![0.0, 1.0, 0.0]),
-        4 => (-2.0, vec![-1.0, 2.0, 2.0, -1.0]),
-        _ => {
-            let theta = PI / (k - 1) as f64;
-            let mut w = vec![0.0; k];
-            w[0] = -theta.sin();
-            w[k - 1] = -theta.sin();
-            for (i, wi) in w.iter_mut().enumerate().take(k - 1).skip(1) {
-                *wi = -(2.0 * theta.cos() - 2.0) * (i as f64 * theta).sin();
-            }
-            (0.0, w)
-        }
+    let (across_center, across) = if k == 2 {
+        (-2.0, vec![1.0, 1.0])
+    } else {
+        let theta = PI / (k - 1) as f64;
+        let lambda = 3.0 / 8.0 + 0.25 * theta.cos();
+        let s: f64 = (1..k - 1).map(|i| (i as f64 * theta).sin()).sum();
+        let det = (lambda - 0.5) * (lambda - 0.75) - 0.125;
+        let l0 = (theta.sin() / 8.0 * (lambda - 0.75) + 0.125 * 0.375 * s) / det;
+        let lv = ((lambda - 0.5) * 0.375 * s + theta.sin() / 8.0) / det;
+        let mut w: Vec<f64> = (0..k).map(|i| (i as f64 * theta).sin()).collect();
+        w[0] = l0;
+        w[k - 1] = l0;
+        (lv, w)
     };
     Some(TangentMasks {
-        first: VertexMask { center: 0.0, ring: RingWeights::Dense(along) },
-        second: VertexMask { center: across_center, ring: RingWeights::Dense(across) },
+        first: VertexMask {
+            center: 0.0,
+            ring: RingWeights::Dense(along),
+        },
+        second: VertexMask {
+            center: across_center,
+            ring: RingWeights::Dense(across),
+        },
     })
 }
 
@@ -144,7 +201,13 @@ mod tests {
         assert_eq!(crease.kind, VertexKind::Crease { a: 1, b: 4 });
         assert!(close(vertex_point(&crease).weight_sum(7), 1.0));
         let corner = VertexNeighbourhood::classify(7, false, &[1, 3, 5], true);
-        assert_eq!(vertex_point(&corner), VertexMask { center: 1.0, ring: RingWeights::None });
+        assert_eq!(
+            vertex_point(&corner),
+            VertexMask {
+                center: 1.0,
+                ring: RingWeights::None
+            }
+        );
         for crease in [true, false] {
             let e = edge_point(crease);
             assert!(close(2.0 * e.ends + 2.0 * e.opposite, 1.0));
@@ -165,7 +228,14 @@ mod tests {
         // The icosahedron's per-level contraction 5/8 − nβ at n = 5.
         assert!((5.0 / 8.0 - 5.0 * beta(5) - 0.204534).abs() < 1e-6);
         let b = vertex_point(&VertexNeighbourhood::boundary(4));
-        assert_eq!(b.ring, RingWeights::Two { a: 0, b: 3, weight: 0.125 });
+        assert_eq!(
+            b.ring,
+            RingWeights::Two {
+                a: 0,
+                b: 3,
+                weight: 0.125
+            }
+        );
     }
 
     #[test]
@@ -191,6 +261,25 @@ mod tests {
                 assert!(close(w[i], w[k - 1 - i]));
             }
         }
+        // k = 3 and k = 4 agree with Hoppe et al.'s masks (up to scale).
+        let t3 = sector_tangents(3).unwrap().second;
+        assert!(
+            close(t3.center, -1.0)
+                && t3
+                    .ring_weights(3)
+                    .iter()
+                    .zip([0.0, 1.0, 0.0])
+                    .all(|(a, b)| close(*a, b))
+        );
+        let t4 = sector_tangents(4).unwrap().second;
+        let scale = 2.0 / t4.ring_weights(4)[1];
+        assert!(close(t4.center * scale, -2.0));
+        assert!(
+            t4.ring_weights(4)
+                .iter()
+                .zip([-1.0, 2.0, 2.0, -1.0])
+                .all(|(a, b)| close(a * scale, b))
+        );
         // Symmetric masks: every smooth ring weight is the same, whatever the rotation.
         for n in 3..=32 {
             let w = vertex_point(&VertexNeighbourhood::smooth(n)).ring_weights(n);

@@ -35,7 +35,9 @@ impl std::str::FromStr for Scheme {
         match s {
             "loop" => Ok(Scheme::Loop),
             "butterfly" => Ok(Scheme::Butterfly),
-            _ => Err(format!("unknown scheme '{s}': expected 'loop' or 'butterfly'")),
+            _ => Err(format!(
+                "unknown scheme '{s}': expected 'loop' or 'butterfly'"
+            )),
         }
     }
 }
@@ -71,7 +73,11 @@ pub struct VertexNeighbourhood {
 impl VertexNeighbourhood {
     /// An interior vertex without creases.
     pub fn smooth(valence: usize) -> Self {
-        Self { valence, boundary: false, kind: VertexKind::Smooth }
+        Self {
+            valence,
+            boundary: false,
+            kind: VertexKind::Smooth,
+        }
     }
 
     /// A boundary vertex without interior creases: a corner at valence 2, else a crease
@@ -80,22 +86,41 @@ impl VertexNeighbourhood {
         let kind = if valence <= 2 {
             VertexKind::Corner
         } else {
-            VertexKind::Crease { a: 0, b: valence - 1 }
+            VertexKind::Crease {
+                a: 0,
+                b: valence - 1,
+            }
         };
-        Self { valence, boundary: true, kind }
+        Self {
+            valence,
+            boundary: true,
+            kind,
+        }
     }
 
     /// Classifies a vertex from its valence, whether it is on the boundary, and the ring
     /// positions of its crease edges (boundary edges included). With
     /// `sharp_boundary_corners`, a boundary vertex of valence 2 is a corner.
-    pub fn classify(valence: usize, boundary: bool, crease_positions: &[usize], sharp_boundary_corners: bool) -> Self {
+    pub fn classify(
+        valence: usize,
+        boundary: bool,
+        crease_positions: &[usize],
+        sharp_boundary_corners: bool,
+    ) -> Self {
         let kind = match crease_positions {
             _ if boundary && valence <= 2 && sharp_boundary_corners => VertexKind::Corner,
             [] | [_] => VertexKind::Smooth,
-            &[a, b] => VertexKind::Crease { a: a.min(b), b: a.max(b) },
+            &[a, b] => VertexKind::Crease {
+                a: a.min(b),
+                b: a.max(b),
+            },
             _ => VertexKind::Corner,
         };
-        Self { valence, boundary, kind }
+        Self {
+            valence,
+            boundary,
+            kind,
+        }
     }
 }
 
@@ -136,8 +161,13 @@ impl VertexMask {
         match &self.ring {
             RingWeights::None => acc,
             RingWeights::Uniform(w) => ring.iter().fold(acc, |acc, &r| acc.add_scaled(r, *w)),
-            RingWeights::Two { a, b, weight } => acc.add_scaled(ring[*a], *weight).add_scaled(ring[*b], *weight),
-            RingWeights::Dense(w) => ring.iter().zip(w).fold(acc, |acc, (&r, &w)| acc.add_scaled(r, w)),
+            RingWeights::Two { a, b, weight } => acc
+                .add_scaled(ring[*a], *weight)
+                .add_scaled(ring[*b], *weight),
+            RingWeights::Dense(w) => ring
+                .iter()
+                .zip(w)
+                .fold(acc, |acc, (&r, &w)| acc.add_scaled(r, w)),
         }
     }
 

@@ -1,0 +1,266 @@
+//! Property tests of the schemes and uniform refinement (proptest, fixed seed), and the
+//! limit facts of Loop's scheme.
+
+use glam::{DMat3, DVec3};
+use proptest::prelude::*;
+use subtrace_fixtures::{self as fx, Soup, proptest_config};
+use subtrace_mesh::{BuildOptions, HalfEdgeMesh, VertexId};
+use subtrace_subdiv::limit::{loop_limit_normals, loop_limit_values};
+use subtrace_subdiv::{Creases, Scheme, refine_uniform};
+
+fn build(s: &Soup) -> HalfEdgeMesh {
+    HalfEdgeMesh::build(&s.positions, &s.triangles, &BuildOptions::default())
+        .unwrap()
+        .0
+}
+
+fn random_mesh() -> impl Strategy<Value = Soup> {
+    prop_oneof![
+        (0u32..2, any::<u64>()).prop_map(|(l, s)| fx::perturbed(fx::icosphere(l), s, 0.1)),
+        (3u32..7, 3u32..6, any::<u64>()).prop_map(|(n, m, s)| fx::perturbed(
+            fx::torus(n, m),
+            s,
+            0.05
+        )),
+        (5usize..40, any::<u64>()).prop_map(|(n, s)| fx::delaunay_disc(n, s)),
+        Just(fx::cube()),
+        Just(fx::tetrahedron()),
+    ]
+}
+
+fn scheme() -> impl Strategy<Value = Scheme> {
+    prop_oneof![Just(Scheme::Loop), Just(Scheme::Butterfly)]
+}
+
+fn affine() -> impl Strategy<Value = (DMat3, DVec3)> {
+    (
+        proptest::array::uniform9(-2.0f64..2.0),
+        proptest::array::uniform3(-5.0f64..5.0),
+    )
+        .prop_map(|(m, t)| {
+            let mut mat = DMat3::from_cols_array(&m);
+            if mat.determinant().abs() < 0.1 {
+                mat += DMat3::IDENTITY;
+            }
+            (mat, DVec3::from_array(t))
+        })
+}
+
+fn creases_for(mesh: &HalfEdgeMesh, seed: u64) -> Creases {
+    // Sometimes tag a few random interior edges, to exercise the crease rules too.
+    let mut rng = fx::Rng::new(seed);
+    if rng.unit() < 0.5 {
+        return Creases::none();
+    }
+    Creases::from_edges(mesh, mesh.edges().filter(|_| rng.unit() < 0.15))
+}
+
+proptest! {
+    #![proptest_config(proptest_config(24))]
+
+    #[test]
+    fn subdivision_commutes_with_affine_maps(soup in random_mesh(), scheme in scheme(), (m, t) in affine(), seed in any::<u64>()) {
+        let mesh = build(&soup);
+        let creases = creases_for(&mesh, seed);
+        let s = refine_uniform(&mesh, scheme, 2, &creases);
+        let mut moved = mesh.clone();
+        moved.set_positions(mesh.positions().iter().map(|&p| m * p + t).collect());
+        let sm = refine_uniform(&moved, scheme, 2, &creases);
+        let scale = 1.0 + moved.positions().iter().map(|p| p.abs().max_element()).fold(0.0, f64::max);
+        for (a, b) in s.finest().mesh.positions().iter().zip(sm.finest().mesh.positions()) {
+            prop_assert!((m * *a + t - *b).abs().max_element() < 1e-12 * scale * 16.0);
+        }
+        if scheme == Scheme::Loop {
+            let la = s.limit_positions();
+            let lb = sm.limit_positions();
+            for (a, b) in la.iter().zip(&lb) {
+                prop_assert!((m * *a + t - *b).abs().max_element() < 1e-12 * scale * 16.0);
+            }
+        }
+    }
+
+    #[test]
+    fn a_planar_mesh_stays_planar(n in 5usize..60, seed in any::<u64>(), scheme in scheme(), (a, b, c) in (-1.0f64..1.0, -1.0f64..1.0, -3.0f64..3.0)) {
+        let mut soup = fx::delaunay_disc(n, seed);
+        for p in &mut soup.positions {
+            p[2] = a * p[0] + b * p[1] + c;
+        }
+        let mesh = build(&soup);
+        let s = refine_uniform(&mesh, scheme, 3, &creases_for(&mesh, seed));
+        for p in s.finest().mesh.positions() {
+            prop_assert!((p.z - (a * p.x + b * p.y + c)).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn loop_points_lie_in_the_convex_hull_of_their_stencil(soup in random_mesh(), seed in any::<u64>()) {
+        // Every Loop weight is non-negative, so along any direction a new point projects
+        // between its stencil points' projections. The stencil of a new vertex is within
+        // its parent's 1-ring (the even vertex's ring, or the edge's two faces).
+        let mesh = build(&soup);
+        let creases = creases_for(&mesh, seed);
+        let s = refine_uniform(&mesh, Scheme::Loop, 1, &creases);
+        let child = &s.finest().mesh;
+        let mut rng = fx::Rng::new(seed);
+        let dirs: Vec<DVec3> = (0..6).map(|_| DVec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0))).collect();
+        let nv = mesh.num_vertices();
+        for v in mesh.vertices() {
+            let mut pts: Vec<DVec3> = mesh.one_ring(v).map(|r| mesh.position(r)).collect();
+            pts.push(mesh.position(v));
+            let q = child.position(v);
+            for d in &dirs {
+                let (lo, hi) = pts.iter().fold((f64::MAX, f64::MIN), |(lo, hi), p| (lo.min(p.dot(*d)), hi.max(p.dot(*d))));
+                prop_assert!(q.dot(*d) >= lo - 1e-12 && q.dot(*d) <= hi + 1e-12);
+            }
+        }
+        for e in mesh.edges() {
+            let h = mesh.edge_half_edge(e);
+            let mut pts = vec![mesh.position(mesh.origin(h)), mesh.position(mesh.dest(h)), mesh.position(mesh.origin(mesh.prev(h)))];
+            if let Some(t) = mesh.twin(h) {
+                pts.push(mesh.position(mesh.origin(mesh.prev(t))));
+            }
+            let q = child.position(VertexId::new(nv + e.idx()));
+            for d in &dirs {
+                let (lo, hi) = pts.iter().fold((f64::MAX, f64::MIN), |(lo, hi), p| (lo.min(p.dot(*d)), hi.max(p.dot(*d))));
+                prop_assert!(q.dot(*d) >= lo - 1e-12 && q.dot(*d) <= hi + 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn butterfly_keeps_old_vertices_at_every_level(soup in random_mesh(), seed in any::<u64>()) {
+        let mesh = build(&soup);
+        let s = refine_uniform(&mesh, Scheme::Butterfly, 3, &creases_for(&mesh, seed));
+        for w in s.levels().windows(2) {
+            let (parent, child) = (&w[0].mesh, &w[1].mesh);
+            prop_assert_eq!(&child.positions()[..parent.num_vertices()], parent.positions());
+        }
+    }
+
+    #[test]
+    fn loop_limit_positions_do_not_depend_on_the_level(soup in random_mesh()) {
+        // Without tagged edges (boundaries still are creases). A dart (a vertex with one
+        // crease edge) has no exact limit mask under these rules: see `limit` docs.
+        let mesh = build(&soup);
+        let creases = Creases::none();
+        let s = refine_uniform(&mesh, Scheme::Loop, 3, &creases);
+        let l0 = loop_limit_values(&s.levels()[0], mesh.positions());
+        for level in &s.levels()[1..] {
+            let lk = loop_limit_values(level, level.mesh.positions());
+            for v in 0..mesh.num_vertices() {
+                prop_assert!((lk[v] - l0[v]).length() < 1e-12 * (1.0 + l0[v].length()), "vertex {}: {} vs {}", v, lk[v], l0[v]);
+            }
+        }
+    }
+
+    #[test]
+    fn euler_characteristic_is_kept_and_every_level_validates(soup in random_mesh(), scheme in scheme()) {
+        let mesh = build(&soup);
+        let s = refine_uniform(&mesh, scheme, 3, &Creases::none());
+        for level in s.levels() {
+            prop_assert_eq!(level.mesh.validate(), Ok(()));
+            prop_assert_eq!(level.mesh.euler_characteristic(), mesh.euler_characteristic());
+            prop_assert_eq!(level.mesh.boundary_loops().len(), mesh.boundary_loops().len());
+        }
+    }
+}
+
+#[test]
+fn loop_limit_positions_are_exact_along_a_closed_crease_loop() {
+    // A torus with one meridian tagged: every crease vertex has exactly two crease edges.
+    let (n, m) = (8u32, 6u32);
+    let mesh = build(&fx::perturbed(fx::torus(n, m), 5, 0.05));
+    let meridian = |v: VertexId| v.0 < m; // vertices (0, j)
+    let creases = Creases::from_edges(
+        &mesh,
+        mesh.edges().filter(|&e| {
+            let (a, b) = mesh.edge_vertices(e);
+            meridian(a) && meridian(b)
+        }),
+    );
+    assert_eq!(creases.count(), m as usize);
+    let s = refine_uniform(&mesh, Scheme::Loop, 3, &creases);
+    let l0 = loop_limit_values(&s.levels()[0], mesh.positions());
+    for level in &s.levels()[1..] {
+        let lk = loop_limit_values(level, level.mesh.positions());
+        for v in 0..mesh.num_vertices() {
+            assert!((lk[v] - l0[v]).length() < 1e-12, "vertex {v}");
+        }
+    }
+}
+
+#[test]
+fn icosahedron_contracts_to_its_limit_by_0_204534_per_level() {
+    // The shipped icosahedron (the reference README's figures are for it).
+    let soup =
+        subtrace_mesh::io::read_mesh(&fx::data_meshes_dir().join("icosahedron.obj")).unwrap();
+    let mesh = soup.build(&BuildOptions::default()).unwrap().0;
+    let s = refine_uniform(&mesh, Scheme::Loop, 6, &Creases::none());
+    let limit = loop_limit_values(&s.levels()[0], mesh.positions());
+    // The README's figures are the largest coordinate difference (L∞) for vertex 0; the
+    // Euclidean distance is 0.2921909 at level 0, and the ratio is the same in any norm.
+    let dist = |k: usize| {
+        (s.levels()[k].mesh.position(VertexId(0)) - limit[0])
+            .abs()
+            .max_element()
+    };
+    assert!((dist(0) - 0.2485524).abs() < 1e-7, "{}", dist(0));
+    assert!((dist(6) - 1.819742e-05).abs() < 1e-11, "{}", dist(6));
+    for k in 1..=6 {
+        for v in 0..12 {
+            let d =
+                |k: usize| (s.levels()[k].mesh.position(VertexId(v)) - limit[v as usize]).length();
+            assert!(
+                (d(k) / d(k - 1) - 0.204534).abs() < 1e-6,
+                "level {k} vertex {v}: {}",
+                d(k) / d(k - 1)
+            );
+        }
+    }
+}
+
+/// The angle between the limit normal at each base vertex and the area-weighted normal of
+/// the level-8 faces around it.
+fn max_normal_error(
+    mesh: &HalfEdgeMesh,
+    creases: &Creases,
+    pick: impl Fn(VertexId) -> bool,
+) -> f64 {
+    let s = refine_uniform(mesh, Scheme::Loop, 8, creases);
+    let normals = loop_limit_normals(&s.levels()[0]);
+    let fine = &s.finest().mesh;
+    let mut worst: f64 = 0.0;
+    for v in mesh.vertices().filter(|&v| pick(v)) {
+        let fan: DVec3 = fine
+            .outgoing_ccw(v)
+            .map(|h| fine.face_normal(fine.face(h)))
+            .sum();
+        worst = worst.max(fan.normalize().angle_between(normals[v.idx()]));
+    }
+    worst
+}
+
+#[test]
+fn limit_normals_match_the_level_8_faces_at_interior_vertices() {
+    let mesh = build(&fx::perturbed(fx::icosahedron(), 3, 0.15));
+    let e = max_normal_error(&mesh, &Creases::none(), |_| true);
+    assert!(e < 1e-3, "{e}");
+    let cube = build(&fx::cube());
+    let e = max_normal_error(&cube, &Creases::none(), |_| true);
+    assert!(e < 1e-3, "{e}");
+}
+
+#[test]
+fn limit_normals_match_the_level_8_faces_at_boundary_vertices() {
+    let mut soup = fx::grid(4, 4);
+    for p in &mut soup.positions {
+        p[2] = 0.1 * ((p[0] - 2.0).powi(2) - (p[1] - 2.0).powi(2));
+    }
+    let mesh = build(&soup);
+    let boundary_non_corner = |v: VertexId| mesh.is_boundary_vertex(v) && mesh.valence(v) > 2;
+    let e = max_normal_error(&mesh, &Creases::none(), boundary_non_corner);
+    assert!(e < 1e-3, "{e}");
+    let disc = build(&fx::delaunay_disc(30, 11));
+    let e = max_normal_error(&disc, &Creases::none(), |v| disc.valence(v) > 2);
+    assert!(e < 1e-3, "{e}");
+}
