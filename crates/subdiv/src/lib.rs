@@ -12,6 +12,12 @@
 //! | [`attribute`] | the [`Attribute`] trait: positions, colours, UVs interpolated by masks |
 //! | [`uniform`] | [`refine_uniform`]: topology by index arithmetic, values by masks, canonical numbering |
 //! | [`limit`] | Loop limit positions and normals; Gouraud normals for the butterfly |
+//! | [`view`] | the [`View`] trait the renderer implements: eye, `ε_d`, the frame's rays as a set |
+//! | [`bounds`] | bounding volumes `B(t)` and their derivation per scheme |
+//! | [`hierarchy`] | the adaptive hierarchy: triangles, level vertices, vertex identities, fans, the existence rule, `validate()` |
+//! | [`patch`] | stencils on the hierarchy: new positions, limits, normals, `B(t)` from a triangle's corner fans |
+//! | [`adaptive`] | [`AdaptiveRefiner`]: `T^{k+1} = F(Q(T^k))` with `P`, `D`, closure, budgets, statistics |
+//! | [`tessellation`] | [`Tessellation`]: watertight triangles at limit positions with normals, levels, base ids |
 //!
 //! # Example
 //!
@@ -32,14 +38,23 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod adaptive;
 pub mod attribute;
+pub mod bounds;
 pub mod creases;
+pub mod hierarchy;
 pub mod limit;
+pub mod patch;
 pub mod scheme;
 pub mod star;
+pub mod tessellation;
 pub mod uniform;
+pub mod view;
 
+pub use adaptive::{AdaptiveOptions, AdaptiveRefiner, IterationStats, RefineStats, StopReason};
 pub use attribute::Attribute;
 pub use creases::Creases;
 pub use scheme::Scheme;
+pub use tessellation::Tessellation;
 pub use uniform::{Level, UniformSubdivision, refine_uniform};
+pub use view::{AllRays, EverythingView, PinholeView, RaySet, View};

@@ -2,11 +2,11 @@
 //! (area-weighted) normals used for the butterfly scheme.
 
 use glam::DVec3;
-use subtrace_mesh::{HalfEdgeMesh, VertexId};
+use subtrace_mesh::HalfEdgeMesh;
 
 use crate::attribute::Attribute;
-use crate::scheme::VertexKind;
 use crate::scheme::loop_scheme::{self, TangentMasks};
+use crate::scheme::{VertexKind, VertexNeighbourhood};
 use crate::star::{Star, ValenceTable, ring_sum};
 use crate::uniform::Level;
 
@@ -49,23 +49,20 @@ fn apply_tangents(t: &TangentMasks, center: DVec3, ring: &[DVec3]) -> DVec3 {
     first.cross(second)
 }
 
-/// The unit limit normal of the vertex whose star is gathered in `star`, from positions.
-/// Smooth interior vertices use the interior tangents; boundary and crease vertices the
-/// sector tangents of each fan between crease edges (summed as unit vectors); corners the
-/// area-weighted normals of the faces around them at this level (the limit normal is not
-/// unique there).
-pub fn loop_limit_normal(mesh: &HalfEdgeMesh, star: &Star, v: VertexId) -> DVec3 {
-    let p = mesh.positions();
-    let ring: Vec<DVec3> = star.ring.iter().map(|r| p[r.idx()]).collect();
-    let center = p[v.idx()];
-    let nb = star.neighbourhood();
+/// The unit Loop limit normal at a vertex, from its position, its ring's positions (in
+/// ring order) and its neighbourhood description. Smooth interior vertices use the interior
+/// tangents; boundary and crease vertices the sector tangents of each fan between crease
+/// edges (summed as unit vectors); corners (where the limit normal is not unique) the
+/// area-weighted normal of the faces `(v, r_j, r_{j+1})` of the ring. Zero only for a fully
+/// degenerate ring.
+pub fn loop_limit_normal(center: DVec3, ring: &[DVec3], nb: &VertexNeighbourhood) -> DVec3 {
     let n = match nb.kind {
         VertexKind::Smooth if !nb.boundary => {
-            apply_tangents(&loop_scheme::interior_tangents(ring.len()), center, &ring)
+            apply_tangents(&loop_scheme::interior_tangents(ring.len()), center, ring)
         }
         VertexKind::Crease { a, b } if nb.boundary => {
             debug_assert_eq!((a, b), (0, ring.len() - 1));
-            sector_normal(center, &ring)
+            sector_normal(center, ring)
         }
         VertexKind::Crease { a, b } => {
             let first: Vec<DVec3> = ring[a..=b].to_vec();
@@ -73,10 +70,10 @@ pub fn loop_limit_normal(mesh: &HalfEdgeMesh, star: &Star, v: VertexId) -> DVec3
             sector_normal(center, &first).normalize_or_zero()
                 + sector_normal(center, &second).normalize_or_zero()
         }
-        _ => fan_normal(mesh, v),
+        _ => DVec3::ZERO,
     };
     n.try_normalize()
-        .unwrap_or_else(|| fan_normal(mesh, v).normalize_or_zero())
+        .unwrap_or_else(|| ring_fan_normal(center, ring, nb.boundary).normalize_or_zero())
 }
 
 fn sector_normal(center: DVec3, sector: &[DVec3]) -> DVec3 {
@@ -86,10 +83,13 @@ fn sector_normal(center: DVec3, sector: &[DVec3]) -> DVec3 {
     }
 }
 
-/// The area-weighted sum of the normals of the faces around `v` (unnormalised).
-fn fan_normal(mesh: &HalfEdgeMesh, v: VertexId) -> DVec3 {
-    mesh.outgoing_ccw(v)
-        .map(|h| mesh.face_normal(mesh.face(h)))
+/// The area-weighted normal of the faces `(center, r_j, r_{j+1})` (unnormalised; the last
+/// face wraps round unless the ring is open).
+pub fn ring_fan_normal(center: DVec3, ring: &[DVec3], open: bool) -> DVec3 {
+    let n = ring.len();
+    let faces = if open { n.saturating_sub(1) } else { n };
+    (0..faces)
+        .map(|j| (ring[j] - center).cross(ring[(j + 1) % n] - center))
         .sum()
 }
 
@@ -101,18 +101,27 @@ pub fn loop_limit_normals(level: &Level) -> Vec<DVec3> {
         .vertices()
         .map(|v| {
             star.gather(&level.mesh, &level.creases, v);
-            loop_limit_normal(&level.mesh, &star, v)
+            let ring: Vec<DVec3> = star.ring.iter().map(|r| level.mesh.position(*r)).collect();
+            loop_limit_normal(level.mesh.position(v), &ring, &star.neighbourhood())
         })
         .collect()
 }
 
 /// Unit Gouraud normals: the area-weighted average of the face normals around each vertex.
 pub fn gouraud_normals(mesh: &HalfEdgeMesh) -> Vec<DVec3> {
-    let mut n = vec![DVec3::ZERO; mesh.num_vertices()];
-    for f in mesh.faces() {
-        let fn_ = mesh.face_normal(f);
-        for v in mesh.face_vertices(f) {
-            n[v.idx()] += fn_;
+    let tris: Vec<[u32; 3]> = mesh.triangles().collect();
+    gouraud_normals_of(mesh.positions(), &tris)
+}
+
+/// Unit Gouraud normals of a triangle list: the area-weighted average of the face normals
+/// around each vertex (zero for a vertex no triangle uses).
+pub fn gouraud_normals_of(positions: &[DVec3], triangles: &[[u32; 3]]) -> Vec<DVec3> {
+    let mut n = vec![DVec3::ZERO; positions.len()];
+    for t in triangles {
+        let [a, b, c] = t.map(|i| positions[i as usize]);
+        let fn_ = (b - a).cross(c - a);
+        for &i in t {
+            n[i as usize] += fn_;
         }
     }
     n.into_iter().map(|x| x.normalize_or_zero()).collect()

@@ -1,0 +1,177 @@
+//! Bounding volumes `B(t)`: regions guaranteed to hold the piece of the limit surface a
+//! triangle turns into. A volume is an axis-aligned box, optionally cut by a slab along a
+//! direction, so that rays can be tested against it cheaply.
+//!
+//! - **Loop**: every Loop weight is non-negative and they sum to one, so every descendant
+//!   of `t` and its limit patch are convex combinations of the control points of `t`'s
+//!   1-ring at its level (the vertices of the triangles that share a vertex with `t`). The
+//!   volume is the box of those points intersected with the slab along `t`'s unit normal
+//!   between their smallest and largest signed distances to `t`'s plane: both contain the
+//!   convex hull, so their intersection does.
+//! - **Butterfly**: the weights are not all positive, so there is no convex hull. Write the
+//!   surface over `t` as the piecewise-linear interpolant `L_{k+1}` of its level-`k+1`
+//!   vertices (`t`'s corners and its three edge points) plus the later corrections
+//!   `L_{j+1} − L_j`, `j > k`. Each correction is the interpolant of the *details* of level
+//!   `j + 1` (edge point minus edge midpoint), so every descendant vertex lies in the box of
+//!   those six points grown by `Σ_{j>k} δ_j`, where `δ_j` bounds the details at level `j+1`
+//!   inside `t`. The butterfly reproduces polynomials up to degree three on regular meshes,
+//!   so its details contract like `4^{-j}` there, and more slowly (yet, for C¹ valences,
+//!   below `1/2`) near extraordinary vertices. We take `δ_{k+i} ≤ ρ^i δ*` with
+//!   `ρ = 1/2` and `δ*` twice the largest detail of `t`'s own edges at level `k + 1`, and
+//!   grow the box by `δ* ρ/(1 − ρ) = δ*`. This contraction is an assumption about the
+//!   scheme, not a theorem for every valence; `tests/bounds.rs` checks the volume against
+//!   uniform subdivision five levels deeper on random meshes with extraordinary vertices,
+//!   boundaries and creases.
+
+use glam::DVec3;
+
+/// A bounding volume: a box, optionally intersected with the slab
+/// `lo ≤ dot(normal, p) ≤ hi`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BoundingVolume {
+    /// Box minimum.
+    pub min: DVec3,
+    /// Box maximum.
+    pub max: DVec3,
+    /// The slab: unit normal and the two offsets along it.
+    pub slab: Option<(DVec3, f64, f64)>,
+}
+
+impl BoundingVolume {
+    /// The box of `points`, with no slab. `None` for no points.
+    pub fn of_points(points: impl IntoIterator<Item = DVec3>) -> Option<Self> {
+        let mut it = points.into_iter();
+        let first = it.next()?;
+        let (min, max) = it.fold((first, first), |(lo, hi), p| (lo.min(p), hi.max(p)));
+        Some(Self {
+            min,
+            max,
+            slab: None,
+        })
+    }
+
+    /// The box grown by `r` on every side.
+    pub fn grown(mut self, r: f64) -> Self {
+        self.min -= DVec3::splat(r);
+        self.max += DVec3::splat(r);
+        if let Some((n, lo, hi)) = self.slab {
+            self.slab = Some((n, lo - r, hi + r));
+        }
+        self
+    }
+
+    /// Cuts the volume by the slab of `points` along the unit `normal`.
+    pub fn with_slab(mut self, normal: DVec3, points: impl IntoIterator<Item = DVec3>) -> Self {
+        let (lo, hi) = points
+            .into_iter()
+            .map(|p| normal.dot(p))
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), d| {
+                (lo.min(d), hi.max(d))
+            });
+        if lo <= hi {
+            self.slab = Some((normal, lo, hi));
+        }
+        self
+    }
+
+    /// Whether `p` lies inside (with a relative tolerance `tol` of the box size, for
+    /// rounding).
+    pub fn contains(&self, p: DVec3, tol: f64) -> bool {
+        let eps = tol * (self.max - self.min).max_element().max(1e-300);
+        let in_box = p.cmpge(self.min - DVec3::splat(eps)).all()
+            && p.cmple(self.max + DVec3::splat(eps)).all();
+        in_box
+            && self.slab.is_none_or(|(n, lo, hi)| {
+                let d = n.dot(p);
+                d >= lo - eps && d <= hi + eps
+            })
+    }
+
+    /// The parametric interval `[t0, t1]` of the ray `origin + t·dir` inside the volume
+    /// clipped to `[0, t_max]`, or `None` if the ray misses it.
+    pub fn ray_interval(&self, origin: DVec3, dir: DVec3, t_max: f64) -> Option<(f64, f64)> {
+        let inv = dir.recip();
+        let a = (self.min - origin) * inv;
+        let b = (self.max - origin) * inv;
+        let (lo, hi) = (a.min(b), a.max(b));
+        // NaN (0 * inf) components come from rays parallel to a face through its plane;
+        // treat them as unconstrained, which stays conservative.
+        let pick = |x: f64, d: f64| if x.is_nan() { d } else { x };
+        let mut t0 = pick(lo.x, 0.0)
+            .max(pick(lo.y, 0.0))
+            .max(pick(lo.z, 0.0))
+            .max(0.0);
+        let mut t1 = pick(hi.x, t_max)
+            .min(pick(hi.y, t_max))
+            .min(pick(hi.z, t_max))
+            .min(t_max);
+        if let Some((n, s0, s1)) = self.slab {
+            let dn = n.dot(dir);
+            let on = n.dot(origin);
+            if dn.abs() < 1e-300 {
+                if on < s0 || on > s1 {
+                    return None;
+                }
+            } else {
+                let (u, v) = ((s0 - on) / dn, (s1 - on) / dn);
+                t0 = t0.max(u.min(v));
+                t1 = t1.min(u.max(v));
+            }
+        }
+        (t0 <= t1).then_some((t0, t1))
+    }
+
+    /// The eight corners of the box.
+    pub fn corners(&self) -> [DVec3; 8] {
+        let (a, b) = (self.min, self.max);
+        [
+            DVec3::new(a.x, a.y, a.z),
+            DVec3::new(b.x, a.y, a.z),
+            DVec3::new(a.x, b.y, a.z),
+            DVec3::new(b.x, b.y, a.z),
+            DVec3::new(a.x, a.y, b.z),
+            DVec3::new(b.x, a.y, b.z),
+            DVec3::new(a.x, b.y, b.z),
+            DVec3::new(b.x, b.y, b.z),
+        ]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rays_and_points_against_a_box_with_a_slab() {
+        let pts = [
+            DVec3::ZERO,
+            DVec3::new(1.0, 1.0, 0.0),
+            DVec3::new(1.0, 0.0, 1.0),
+        ];
+        let n = DVec3::new(1.0, 0.0, 0.0);
+        let v = BoundingVolume::of_points(pts)
+            .unwrap()
+            .with_slab(n, [DVec3::splat(0.2), DVec3::splat(0.4)]);
+        assert!(v.contains(DVec3::new(0.3, 0.5, 0.5), 0.0));
+        assert!(!v.contains(DVec3::new(0.5, 0.5, 0.5), 0.0));
+        let hit = v
+            .ray_interval(DVec3::new(-1.0, 0.5, 0.5), DVec3::X, 10.0)
+            .unwrap();
+        assert!((hit.0 - 1.2).abs() < 1e-12 && (hit.1 - 1.4).abs() < 1e-12);
+        assert!(
+            v.ray_interval(DVec3::new(-1.0, 2.0, 0.5), DVec3::X, 10.0)
+                .is_none()
+        );
+        assert!(
+            v.ray_interval(DVec3::new(-1.0, 0.5, 0.5), DVec3::X, 1.0)
+                .is_none(),
+            "too short"
+        );
+        // Axis-parallel ray inside the box's x-range but outside the slab.
+        assert!(
+            v.ray_interval(DVec3::new(0.8, 0.5, -1.0), DVec3::Z, 10.0)
+                .is_none()
+        );
+        assert!(v.grown(0.5).contains(DVec3::new(0.8, 0.5, 0.5), 0.0));
+    }
+}

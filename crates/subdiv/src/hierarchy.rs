@@ -1,0 +1,516 @@
+//! The hierarchy of adaptive subdivision: every base triangle roots a tree of 1-to-4 splits;
+//! vertices have one identity across trees; triangles know their same-level edge
+//! neighbours, so a vertex's fan at a level is walked without hashing. Splits obey the
+//! existence rule (ALGORITHM.md §4) through a recursive closure.
+//!
+//! # Storage
+//!
+//! - [`Tri`]: a triangle at some level: its three corners (as *level vertices*), its
+//!   same-level neighbour across each edge (with that neighbour's edge index), its first
+//!   child (children are four consecutive triangles, canonical layout), parent, base
+//!   triangle, level, and which edges lie on a boundary or a tagged crease of the input.
+//! - [`LevelVertex`]: a vertex at one level: its position there and the link to the same
+//!   vertex one level finer (created when first needed).
+//! - [`Vertex`]: the identity of a vertex across levels: its level of creation, limit
+//!   position and normal.
+//!
+//! Memory grows with the triangles made: four `Tri`s per split, and one `LevelVertex` per
+//! vertex per level it takes part in.
+
+use glam::DVec3;
+use subtrace_mesh::{HalfEdgeId, HalfEdgeMesh};
+
+use crate::creases::Creases;
+use crate::scheme::{Scheme, VertexNeighbourhood};
+
+/// The absent index.
+pub const NONE: u32 = u32::MAX;
+
+/// A triangle of the hierarchy.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Tri {
+    /// Corners as level-vertex ids, counter-clockwise.
+    pub v: [u32; 3],
+    /// Across edge `j` (from corner `j` to `j + 1`): `(neighbour << 2) | its edge index`,
+    /// or [`NONE`] (boundary, or the neighbour does not exist at this level yet).
+    pub nbr: [u32; 3],
+    /// First of the four children, or [`NONE`] for a leaf.
+    pub child: u32,
+    /// The parent, or [`NONE`] for a base triangle.
+    pub parent: u32,
+    /// The base triangle this one descends from.
+    pub base: u32,
+    /// Splits from the base triangle.
+    pub level: u8,
+    /// Bit `j`: edge `j` lies on a boundary edge of the input.
+    pub boundary: u8,
+    /// Bit `j`: edge `j` lies on a tagged crease edge of the input.
+    pub crease: u8,
+}
+
+impl Tri {
+    /// Whether the triangle has not been split.
+    #[inline]
+    pub fn is_leaf(&self) -> bool {
+        self.child == NONE
+    }
+
+    /// The neighbour across edge `j` and its edge index there.
+    #[inline]
+    pub fn neighbour(&self, j: usize) -> Option<(u32, usize)> {
+        let n = self.nbr[j];
+        (n != NONE).then_some((n >> 2, (n & 3) as usize))
+    }
+
+    #[inline]
+    fn is_boundary(&self, j: usize) -> bool {
+        self.boundary & (1 << j) != 0
+    }
+
+    /// Whether edge `j` is a crease (boundary or tagged).
+    #[inline]
+    pub fn is_crease(&self, j: usize) -> bool {
+        (self.boundary | self.crease) & (1 << j) != 0
+    }
+}
+
+/// A vertex at one level.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LevelVertex {
+    /// Its position at this level.
+    pub pos: DVec3,
+    /// Its identity ([`Vertex`] index).
+    pub vertex: u32,
+    /// The same vertex one level finer, or [`NONE`].
+    pub up: u32,
+}
+
+/// A vertex's identity across levels.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Vertex {
+    /// The level it was created at (0 for input vertices).
+    pub level: u8,
+    /// Its position on the limit surface (Loop), or its position (butterfly).
+    pub limit: DVec3,
+    /// Its unit normal (Loop: the limit normal; butterfly: filled by the tessellation).
+    pub normal: DVec3,
+}
+
+/// A vertex's fan at one level, walked counter-clockwise.
+#[derive(Clone, Debug, Default)]
+pub struct Fan {
+    /// The centre (level-vertex id).
+    pub center: u32,
+    /// The ring neighbours (level-vertex ids), counter-clockwise; on the boundary from one
+    /// boundary neighbour to the other.
+    pub ring: Vec<u32>,
+    /// Whether the edge from the centre to each ring neighbour is a crease.
+    pub crease: Vec<bool>,
+    /// The triangles `(centre, ring[j], ring[j + 1])` with the centre's corner in each.
+    pub tris: Vec<(u32, u8)>,
+    /// Whether the centre is on the boundary.
+    pub boundary: bool,
+}
+
+impl Fan {
+    /// The neighbourhood description for the masks.
+    pub fn neighbourhood(&self, sharp_boundary_corners: bool) -> VertexNeighbourhood {
+        let creases: Vec<usize> = (0..self.ring.len()).filter(|&j| self.crease[j]).collect();
+        VertexNeighbourhood::classify(
+            self.ring.len(),
+            self.boundary,
+            &creases,
+            sharp_boundary_corners,
+        )
+    }
+
+    /// The ring position of level vertex `lv`.
+    pub fn position_of(&self, lv: u32) -> Option<usize> {
+        self.ring.iter().position(|&r| r == lv)
+    }
+}
+
+/// Why [`Hierarchy::validate`] failed.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum HierarchyError {
+    /// A neighbour link does not point back, or the two triangles do not share that edge.
+    #[error("triangle {tri} edge {edge}: neighbour link is not symmetric or the edge differs")]
+    BadNeighbour {
+        /// The triangle.
+        tri: u32,
+        /// Its edge.
+        edge: usize,
+    },
+    /// A split triangle's children are not its canonical 1-to-4 split.
+    #[error("triangle {tri}: its children are not its 1-to-4 split")]
+    BadChildren {
+        /// The triangle.
+        tri: u32,
+    },
+    /// A split triangle does not have all its vertex neighbours at its level (the existence
+    /// rule), or a leaf's edge neighbour differs from it by more than one level.
+    #[error("triangle {tri}: the existence rule is broken ({why})")]
+    ExistenceRule {
+        /// The triangle.
+        tri: u32,
+        /// What is missing.
+        why: &'static str,
+    },
+}
+
+/// The hierarchy of one mesh under one scheme.
+#[derive(Clone, Debug)]
+pub struct Hierarchy {
+    /// The scheme.
+    pub scheme: Scheme,
+    /// Whether boundary vertices of valence 2 are corners.
+    pub sharp_boundary_corners: bool,
+    /// All triangles; the base triangles first, in input face order.
+    pub tris: Vec<Tri>,
+    /// All level vertices; the base vertices first, in input order.
+    pub level_vertices: Vec<LevelVertex>,
+    /// All vertex identities; the input vertices first.
+    pub vertices: Vec<Vertex>,
+}
+
+#[inline]
+fn next3(j: usize) -> usize {
+    if j == 2 { 0 } else { j + 1 }
+}
+
+#[inline]
+fn prev3(j: usize) -> usize {
+    if j == 0 { 2 } else { j - 1 }
+}
+
+impl Hierarchy {
+    /// The level-0 hierarchy of `mesh`: one base triangle per face, linked across edges;
+    /// limits and normals are not yet computed (see [`crate::patch`]).
+    pub fn new(mesh: &HalfEdgeMesh, scheme: Scheme, creases: &Creases) -> Self {
+        let level_vertices = mesh
+            .positions()
+            .iter()
+            .enumerate()
+            .map(|(i, &pos)| LevelVertex {
+                pos,
+                vertex: i as u32,
+                up: NONE,
+            })
+            .collect();
+        let vertices = vec![
+            Vertex {
+                level: 0,
+                limit: DVec3::ZERO,
+                normal: DVec3::ZERO
+            };
+            mesh.num_vertices()
+        ];
+        let tris = mesh
+            .faces()
+            .map(|f| {
+                let hs = mesh.face_half_edges(f);
+                let mut t = Tri {
+                    v: mesh.face_vertices(f).map(|v| v.0),
+                    nbr: [NONE; 3],
+                    child: NONE,
+                    parent: NONE,
+                    base: f.0,
+                    level: 0,
+                    boundary: 0,
+                    crease: 0,
+                };
+                for (j, &h) in hs.iter().enumerate() {
+                    match mesh.twin(h) {
+                        Some(tw) => t.nbr[j] = (mesh.face(tw).0 << 2) | (tw.0 % 3),
+                        None => t.boundary |= 1 << j,
+                    }
+                    if creases.is_tagged(mesh.edge(HalfEdgeId(h.0))) {
+                        t.crease |= 1 << j;
+                    }
+                }
+                t
+            })
+            .collect();
+        Self {
+            scheme,
+            sharp_boundary_corners: creases.sharp_boundary_corners(),
+            tris,
+            level_vertices,
+            vertices,
+        }
+    }
+
+    /// The number of base triangles.
+    pub fn base_count(&self) -> usize {
+        self.tris.iter().take_while(|t| t.level == 0).count()
+    }
+
+    /// The position of level vertex `lv`.
+    #[inline]
+    pub fn pos(&self, lv: u32) -> DVec3 {
+        self.level_vertices[lv as usize].pos
+    }
+
+    /// Walks the fan of corner `corner` of triangle `t` at `t`'s level into `fan`. Returns
+    /// `false` (leaving `fan` partial) if a triangle of the fan does not exist at this level.
+    pub fn fan(&self, t: u32, corner: usize, fan: &mut Fan) -> bool {
+        fan.ring.clear();
+        fan.crease.clear();
+        fan.tris.clear();
+        fan.center = self.tris[t as usize].v[corner];
+        fan.boundary = false;
+        // Rotate clockwise (across the outgoing edge) to the boundary, or all the way round.
+        let (mut ct, mut ci) = (t, corner);
+        loop {
+            let tri = &self.tris[ct as usize];
+            match tri.neighbour(ci) {
+                Some((n, j)) => {
+                    let (nt, ni) = (n, next3(j));
+                    if (nt, ni) == (t, corner) {
+                        break; // interior: any start will do
+                    }
+                    ct = nt;
+                    ci = ni;
+                }
+                None if tri.is_boundary(ci) => {
+                    fan.boundary = true;
+                    break;
+                }
+                None => return false,
+            }
+        }
+        // Sweep counter-clockwise (across the incoming edge).
+        let (st, si) = (ct, ci);
+        loop {
+            let tri = &self.tris[ct as usize];
+            fan.ring.push(tri.v[next3(ci)]);
+            fan.crease.push(tri.is_crease(ci));
+            fan.tris.push((ct, ci as u8));
+            let incoming = prev3(ci);
+            match tri.neighbour(incoming) {
+                Some((n, j)) => {
+                    if (n, j) == (st, si) {
+                        return true; // closed the loop
+                    }
+                    ct = n;
+                    ci = j;
+                    if fan.tris.len() > 1 << 16 {
+                        return false; // defensive: a broken link would loop forever
+                    }
+                }
+                None if tri.is_boundary(incoming) => {
+                    if !fan.boundary {
+                        return false; // inconsistent flags
+                    }
+                    fan.ring.push(tri.v[incoming]);
+                    fan.crease.push(true);
+                    return true;
+                }
+                None => return false,
+            }
+        }
+    }
+
+    /// The level vertex of `lv` one level finer, if created.
+    #[inline]
+    pub fn up(&self, lv: u32) -> Option<u32> {
+        let u = self.level_vertices[lv as usize].up;
+        (u != NONE).then_some(u)
+    }
+
+    /// Links `t`'s new children with the children of its split neighbours and with each
+    /// other, and sets their boundary and crease bits. Children must already be pushed.
+    pub(crate) fn link_children(&mut self, t: u32) {
+        let parent = self.tris[t as usize];
+        let c = parent.child;
+        let link = |tris: &mut Vec<Tri>, a: u32, ea: usize, b: u32, eb: usize| {
+            tris[a as usize].nbr[ea] = (b << 2) | eb as u32;
+            tris[b as usize].nbr[eb] = (a << 2) | ea as u32;
+        };
+        // Interior edges: c3's edge 0 with c1's edge 2, 1 with c2's 0, 2 with c0's 1.
+        link(&mut self.tris, c + 3, 0, c + 1, 2);
+        link(&mut self.tris, c + 3, 1, c + 2, 0);
+        link(&mut self.tris, c + 3, 2, c, 1);
+        for j in 0..3 {
+            let (first, second) = (c + j as u32, c + next3(j) as u32);
+            for child in [first, second] {
+                let tri = &mut self.tris[child as usize];
+                tri.boundary |= parent.boundary & (1 << j);
+                tri.crease |= parent.crease & (1 << j);
+            }
+            if let Some((n, jn)) = parent.neighbour(j) {
+                let nc = self.tris[n as usize].child;
+                if nc != NONE {
+                    // Our first half is the neighbour's second half, and vice versa.
+                    link(&mut self.tris, first, j, nc + next3(jn) as u32, jn);
+                    link(&mut self.tris, second, j, nc + jn as u32, jn);
+                }
+            }
+        }
+    }
+
+    /// The midpoint level vertex of edge `j` of `t` if the neighbour across it is split.
+    pub(crate) fn shared_midpoint(&self, t: u32, j: usize) -> Option<u32> {
+        let (n, jn) = self.tris[t as usize].neighbour(j)?;
+        let nc = self.tris[n as usize].child;
+        (nc != NONE).then(|| self.tris[(nc + 3) as usize].v[jn])
+    }
+
+    /// The level-`k − 1` triangles that must be split before leaf `t` (level `k`) may be:
+    /// those containing a level-`k` triangle that shares a vertex with `t` and does not exist
+    /// yet. Empty when `t`'s fans are complete.
+    pub fn missing_for(&self, t: u32, out: &mut Vec<u32>, fan: &mut Fan) {
+        out.clear();
+        let tri = self.tris[t as usize];
+        if tri.parent == NONE {
+            return;
+        }
+        let p = tri.parent;
+        let index = t - self.tris[p as usize].child;
+        for corner in 0..3 {
+            if self.fan(t, corner, fan) {
+                continue;
+            }
+            if index < 3 && corner == index as usize {
+                // An even vertex: parent's corner `index`. Every leaf of its fan at the
+                // parent's level must be split.
+                let complete = self.fan(p, corner, fan);
+                debug_assert!(complete, "the parent's fan exists by the existence rule");
+                for &(q, _) in &fan.tris {
+                    if self.tris[q as usize].is_leaf() {
+                        out.push(q);
+                    }
+                }
+            } else {
+                // An edge point of the parent: the neighbour across that edge must be split.
+                let j = match (index, corner) {
+                    (0, 1) | (1, 0) | (3, 0) => 0,
+                    (1, 2) | (2, 1) | (3, 1) => 1,
+                    _ => 2,
+                };
+                if let Some((q, _)) = self.tris[p as usize].neighbour(j)
+                    && self.tris[q as usize].is_leaf()
+                {
+                    out.push(q);
+                }
+            }
+        }
+        out.sort_unstable();
+        out.dedup();
+    }
+
+    /// The canonical index of `t` in uniform subdivision of its level: `4 f + i` for child
+    /// `i` of the triangle with index `f` one level coarser.
+    pub fn canonical_index(&self, t: u32) -> u64 {
+        let tri = &self.tris[t as usize];
+        if tri.parent == NONE {
+            return u64::from(tri.base);
+        }
+        let p = tri.parent;
+        4 * self.canonical_index(p) + u64::from(t - self.tris[p as usize].child)
+    }
+
+    /// Checks the hierarchy's invariants: symmetric neighbour links over the same edge,
+    /// canonical children, the existence rule for every split triangle (every triangle
+    /// sharing a vertex with it exists at its level), and edge-adjacent leaves at most one
+    /// level apart.
+    ///
+    /// # Errors
+    ///
+    /// The first broken invariant.
+    pub fn validate(&self) -> Result<(), HierarchyError> {
+        let mut fan = Fan::default();
+        for (i, t) in self.tris.iter().enumerate() {
+            let ti = i as u32;
+            for j in 0..3 {
+                if let Some((n, jn)) = t.neighbour(j) {
+                    let nt = &self.tris[n as usize];
+                    let back = nt.neighbour(jn) == Some((ti, j));
+                    let same_edge = nt.v[jn] == t.v[next3(j)] && nt.v[next3(jn)] == t.v[j];
+                    if !back || !same_edge || nt.level != t.level {
+                        return Err(HierarchyError::BadNeighbour { tri: ti, edge: j });
+                    }
+                }
+            }
+            if !t.is_leaf() {
+                let c = t.child as usize;
+                let kids = &self.tris[c..c + 4];
+                let m = kids[3].v;
+                let ups: Option<Vec<u32>> = t.v.iter().map(|&lv| self.up(lv)).collect();
+                let Some(u) = ups else {
+                    return Err(HierarchyError::BadChildren { tri: ti });
+                };
+                let want = [[u[0], m[0], m[2]], [m[0], u[1], m[1]], [m[2], m[1], u[2]]];
+                let parents_ok = kids
+                    .iter()
+                    .all(|k| k.parent == ti && k.level == t.level + 1 && k.base == t.base);
+                if (0..3).any(|k| kids[k].v != want[k]) || !parents_ok {
+                    return Err(HierarchyError::BadChildren { tri: ti });
+                }
+                for corner in 0..3 {
+                    if !self.fan(ti, corner, &mut fan) {
+                        return Err(HierarchyError::ExistenceRule {
+                            tri: ti,
+                            why: "a vertex neighbour is missing at its level",
+                        });
+                    }
+                }
+            } else {
+                // A leaf's missing edge neighbour must be covered by a leaf one level coarser.
+                for j in 0..3 {
+                    if t.nbr[j] == NONE && !t.is_boundary(j) {
+                        let p = t.parent;
+                        let pj = self.parent_edge(ti, j);
+                        let covered = p != NONE
+                            && pj.is_some_and(|pj| {
+                                self.tris[p as usize]
+                                    .neighbour(pj)
+                                    .is_some_and(|(q, _)| self.tris[q as usize].is_leaf())
+                            });
+                        if !covered {
+                            return Err(HierarchyError::ExistenceRule {
+                                tri: ti,
+                                why: "an edge neighbour is more than one level coarser",
+                            });
+                        }
+                    } else if let Some((n, _)) = t.neighbour(j) {
+                        let nt = &self.tris[n as usize];
+                        if !nt.is_leaf() {
+                            let nc = nt.child as usize;
+                            if self.tris[nc..nc + 4].iter().any(|k| !k.is_leaf())
+                                && self.leaf_edge_touches_grandchildren(ti, j)
+                            {
+                                return Err(HierarchyError::ExistenceRule {
+                                    tri: ti,
+                                    why: "an edge neighbour is more than one level finer",
+                                });
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// For child `t`'s edge `j`, the parent edge it lies on (`None` for the interior edges).
+    fn parent_edge(&self, t: u32, j: usize) -> Option<usize> {
+        let p = self.tris[t as usize].parent;
+        let index = (t - self.tris[p as usize].child) as usize;
+        // Child i's edge i and child (i+2)%3's edge i... in the canonical layout, child `i`
+        // (i < 3) has its edges `i` and `i + 2 (mod 3)` on the parent's edges `i` and
+        // `i + 2 (mod 3)`; child 3 has none.
+        (index < 3 && (j == index || j == prev3(index))).then_some(j)
+    }
+
+    /// Whether the neighbour across leaf `t`'s edge `j` has split children along that edge.
+    fn leaf_edge_touches_grandchildren(&self, t: u32, j: usize) -> bool {
+        let Some((n, jn)) = self.tris[t as usize].neighbour(j) else {
+            return false;
+        };
+        let nc = self.tris[n as usize].child;
+        [nc + jn as u32, nc + next3(jn) as u32]
+            .iter()
+            .any(|&k| !self.tris[k as usize].is_leaf())
+    }
+}

@@ -1,0 +1,150 @@
+//! The watertight tessellation of the hierarchy's leaves: corners at their limit positions
+//! (one position per vertex, whatever level uses it), one normal per vertex, and every leaf
+//! with a finer edge neighbour triangulated through the hanging vertices on its edges
+//! (1 hanging vertex: 2 triangles, 2: 3, 3: 4). Each output triangle knows its level and
+//! its base triangle.
+
+use std::path::Path;
+
+use glam::DVec3;
+use subtrace_mesh::io::{self, FaceProperty};
+
+use crate::hierarchy::{Hierarchy, NONE};
+use crate::limit::gouraud_normals_of;
+use crate::scheme::Scheme;
+
+/// Triangles ready for a ray tracer.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Tessellation {
+    /// Vertex positions (on the limit surface).
+    pub positions: Vec<DVec3>,
+    /// One unit normal per vertex.
+    pub normals: Vec<DVec3>,
+    /// Triangles, counter-clockwise.
+    pub triangles: Vec<[u32; 3]>,
+    /// The level of the leaf each triangle comes from.
+    pub levels: Vec<u8>,
+    /// The base triangle each triangle descends from.
+    pub base: Vec<u32>,
+}
+
+impl Tessellation {
+    /// The tessellation of `h`'s leaves, in leaf order.
+    pub fn of(h: &Hierarchy) -> Self {
+        let mut out = Tessellation::default();
+        let mut index = vec![NONE; h.vertices.len()];
+        let mut vertex = |lv: u32, out: &mut Tessellation| {
+            let v = h.level_vertices[lv as usize].vertex as usize;
+            if index[v] == NONE {
+                index[v] = out.positions.len() as u32;
+                out.positions.push(h.vertices[v].limit);
+                out.normals.push(h.vertices[v].normal);
+            }
+            index[v]
+        };
+        for (t, tri) in h.tris.iter().enumerate() {
+            if !tri.is_leaf() {
+                continue;
+            }
+            let c = tri.v.map(|lv| vertex(lv, &mut out));
+            let m: [Option<u32>; 3] = [0, 1, 2].map(|j| {
+                h.shared_midpoint(t as u32, j)
+                    .map(|lv| vertex(lv, &mut out))
+            });
+            let before = out.triangles.len();
+            let p = |i: u32, out: &Tessellation| out.positions[i as usize];
+            match m.iter().filter(|x| x.is_some()).count() {
+                0 => out.triangles.push(c),
+                1 => {
+                    let j = m.iter().position(Option::is_some).expect("one");
+                    let mj = m[j].expect("one");
+                    let (a, b, d) = (c[j], c[(j + 1) % 3], c[(j + 2) % 3]);
+                    out.triangles.push([a, mj, d]);
+                    out.triangles.push([mj, b, d]);
+                }
+                2 => {
+                    // Edges j and j+1 are split, edge j+2 is not.
+                    let j = (0..3)
+                        .find(|&j| m[j].is_some() && m[(j + 1) % 3].is_some())
+                        .expect("two adjacent");
+                    let (mj, mk) = (m[j].expect("j"), m[(j + 1) % 3].expect("j+1"));
+                    let (a, b, d) = (c[j], c[(j + 1) % 3], c[(j + 2) % 3]);
+                    out.triangles.push([mj, b, mk]);
+                    // The quad (a, mj, mk, d) along its shorter diagonal.
+                    if (p(a, &out) - p(mk, &out)).length_squared()
+                        <= (p(mj, &out) - p(d, &out)).length_squared()
+                    {
+                        out.triangles.push([a, mj, mk]);
+                        out.triangles.push([a, mk, d]);
+                    } else {
+                        out.triangles.push([a, mj, d]);
+                        out.triangles.push([mj, mk, d]);
+                    }
+                }
+                _ => {
+                    let [ab, bc, ca] = m.map(|x| x.expect("three"));
+                    let [a, b, d] = c;
+                    out.triangles
+                        .extend([[a, ab, ca], [ab, b, bc], [ca, bc, d], [ab, bc, ca]]);
+                }
+            }
+            let added = out.triangles.len() - before;
+            out.levels.extend(std::iter::repeat_n(tri.level, added));
+            out.base.extend(std::iter::repeat_n(tri.base, added));
+        }
+        if h.scheme == Scheme::Butterfly {
+            out.normals = gouraud_normals_of(&out.positions, &out.triangles);
+        }
+        out
+    }
+
+    /// Writes the tessellation as OBJ or binary PLY (by extension); PLY carries the per-face
+    /// `level` and `base` properties.
+    ///
+    /// # Errors
+    ///
+    /// As [`io::write_mesh`].
+    pub fn write(&self, path: &Path, comment: &str) -> std::io::Result<()> {
+        let levels: Vec<i32> = self.levels.iter().map(|&l| i32::from(l)).collect();
+        let base: Vec<i32> = self.base.iter().map(|&b| b as i32).collect();
+        let props = [
+            FaceProperty {
+                name: "level",
+                values: &levels,
+            },
+            FaceProperty {
+                name: "base",
+                values: &base,
+            },
+        ];
+        io::write_mesh(path, &self.positions, &self.triangles, &props, comment)
+    }
+
+    /// Edges used by other than exactly two triangles, and edges used twice in the same
+    /// direction (for watertightness checks): `(bad edges, misoriented edges)`.
+    pub fn edge_defects(&self) -> (usize, usize) {
+        let mut edges: Vec<(u32, u32, bool)> = Vec::with_capacity(3 * self.triangles.len());
+        for t in &self.triangles {
+            for i in 0..3 {
+                let (a, b) = (t[i], t[(i + 1) % 3]);
+                edges.push((a.min(b), a.max(b), a < b));
+            }
+        }
+        edges.sort_unstable();
+        let (mut bad, mut misoriented) = (0, 0);
+        let mut i = 0;
+        while i < edges.len() {
+            let mut j = i;
+            while j < edges.len() && (edges[j].0, edges[j].1) == (edges[i].0, edges[i].1) {
+                j += 1;
+            }
+            if j - i != 2 {
+                bad += 1;
+            } else if edges[i].2 == edges[i + 1].2 {
+                misoriented += 1;
+            }
+            i = j;
+        }
+        (bad, misoriented)
+    }
+}

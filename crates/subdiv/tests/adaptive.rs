@@ -1,0 +1,277 @@
+//! Adaptive subdivision against uniform subdivision, and its invariants: every vertex it
+//! makes is uniform subdivision's vertex, refined everywhere it is uniform subdivision
+//! pushed to the limit, its tessellation is watertight, no leaf is left satisfying `P`,
+//! and the hierarchy validates (the existence rule).
+
+use glam::DVec3;
+use subtrace_fixtures::{self as fx, data_meshes_dir};
+use subtrace_mesh::{BuildOptions, HalfEdgeMesh, io};
+use subtrace_subdiv::adaptive::{angular_size, leaf_volume};
+use subtrace_subdiv::patch::Patch;
+use subtrace_subdiv::{
+    AdaptiveOptions, AdaptiveRefiner, Creases, EverythingView, PinholeView, RaySet, Scheme,
+    StopReason, View, refine_uniform,
+};
+
+const MESHES: &[&str] = &[
+    "tetrahedron",
+    "octahedron",
+    "icosahedron",
+    "cube",
+    "grid4x4",
+    "bunny",
+    "knot1",
+    "fandisk",
+    "mech-holes-shark",
+    "teapot",
+];
+
+fn load(name: &str) -> HalfEdgeMesh {
+    let soup = io::read_mesh(&data_meshes_dir().join(format!("{name}.obj"))).unwrap();
+    soup.build(&BuildOptions::default()).unwrap().0
+}
+
+fn bbox(m: &HalfEdgeMesh) -> (DVec3, f64) {
+    let (lo, hi) = m.bounding_box().unwrap();
+    ((lo + hi) / 2.0, (hi - lo).length())
+}
+
+/// A random camera around the mesh, looking near its centre.
+fn random_view(m: &HalfEdgeMesh, seed: u64, size: u32) -> PinholeView {
+    let (c, d) = bbox(m);
+    let mut rng = fx::Rng::new(seed);
+    let dir = DVec3::new(
+        rng.range(-1.0, 1.0),
+        rng.range(-1.0, 1.0),
+        rng.range(-1.0, 1.0),
+    )
+    .normalize_or(DVec3::Z);
+    let dist = rng.range(0.6, 2.0) * d;
+    let target = c + 0.15
+        * d
+        * DVec3::new(
+            rng.range(-1.0, 1.0),
+            rng.range(-1.0, 1.0),
+            rng.range(-1.0, 1.0),
+        );
+    let up = if dir.cross(DVec3::Y).length() > 0.1 {
+        DVec3::Y
+    } else {
+        DVec3::X
+    };
+    PinholeView::new(
+        c + dist * dir,
+        target,
+        up,
+        rng.range(20.0, 60.0),
+        size,
+        size * 3 / 4,
+    )
+}
+
+fn max_level_for(m: &HalfEdgeMesh) -> u8 {
+    if m.num_faces() > 5000 {
+        3
+    } else if m.num_faces() > 500 {
+        4
+    } else {
+        6
+    }
+}
+
+#[test]
+fn every_vertex_the_hierarchy_makes_is_uniform_subdivisions_vertex() {
+    for scheme in [Scheme::Loop, Scheme::Butterfly] {
+        for name in MESHES {
+            let mesh = load(name);
+            let max_level = max_level_for(&mesh);
+            let view = random_view(&mesh, 7, 96);
+            let mut r = AdaptiveRefiner::new(
+                &mesh,
+                scheme,
+                &Creases::none(),
+                AdaptiveOptions {
+                    max_level,
+                    ..Default::default()
+                },
+            );
+            let stats = r.refine(&&view);
+            let h = r.hierarchy();
+            h.validate().unwrap_or_else(|e| panic!("{name}: {e}"));
+            let u = refine_uniform(
+                &mesh,
+                scheme,
+                usize::from(stats.deepest_level),
+                &Creases::none(),
+            );
+            let scale = bbox(&mesh).1;
+            let mut checked = 0;
+            for (t, tri) in h.tris.iter().enumerate() {
+                let level = &u.levels()[usize::from(tri.level)].mesh;
+                let f = h.canonical_index(t as u32);
+                let want = level.face_vertices(subtrace_mesh::FaceId(f as u32));
+                for (&lv, &w) in tri.v.iter().zip(&want) {
+                    let got = h.pos(lv);
+                    let exp = level.position(w);
+                    assert!(
+                        (got - exp).length() <= 1e-12 * scale,
+                        "{name} {scheme:?} tri {t} level {}: {got} vs {exp}",
+                        tri.level
+                    );
+                    checked += 1;
+                }
+            }
+            assert!(
+                checked > 3 * mesh.num_faces(),
+                "{name}: it refined something"
+            );
+        }
+    }
+}
+
+#[test]
+fn refined_everywhere_it_is_uniform_subdivision_pushed_to_the_limit() {
+    for scheme in [Scheme::Loop, Scheme::Butterfly] {
+        for name in ["icosahedron", "cube", "grid4x4", "teapot"] {
+            let mesh = load(name);
+            let levels = 3u8;
+            let mut r = AdaptiveRefiner::new(
+                &mesh,
+                scheme,
+                &Creases::none(),
+                AdaptiveOptions {
+                    max_level: levels,
+                    ..Default::default()
+                },
+            );
+            let stats = r.refine(&EverythingView {
+                eye: DVec3::new(100.0, 0.0, 0.0),
+                epsilon: 0.0,
+            });
+            assert_eq!(stats.stop, StopReason::MaxLevel);
+            let tess = r.tessellate();
+            let u = refine_uniform(&mesh, scheme, usize::from(levels), &Creases::none());
+            let limit = u.limit_positions();
+            let fine = &u.finest().mesh;
+            assert_eq!(tess.triangles.len(), fine.num_faces(), "{name}");
+            // Leaves are in hierarchy order; map each to its canonical face.
+            let h = r.hierarchy();
+            let leaves: Vec<usize> = (0..h.tris.len()).filter(|&t| h.tris[t].is_leaf()).collect();
+            let scale = bbox(&mesh).1;
+            for (k, &t) in leaves.iter().enumerate() {
+                let f = h.canonical_index(t as u32) as u32;
+                let want = fine.face_vertices(subtrace_mesh::FaceId(f));
+                for i in 0..3 {
+                    let got = tess.positions[tess.triangles[k][i] as usize];
+                    let exp = limit[want[i].idx()];
+                    assert!(
+                        (got - exp).length() <= 1e-12 * scale,
+                        "{name} {scheme:?}: {got} vs {exp}"
+                    );
+                }
+                assert_eq!(tess.levels[k], levels);
+            }
+            assert_eq!(
+                tess.edge_defects(),
+                if fine.is_closed() {
+                    (0, 0)
+                } else {
+                    (
+                        fine.edges().filter(|&e| fine.is_boundary_edge(e)).count(),
+                        0,
+                    )
+                }
+            );
+        }
+    }
+}
+
+#[test]
+fn tessellations_of_closed_meshes_are_watertight_for_random_views() {
+    for name in MESHES {
+        let mesh = load(name);
+        if !mesh.is_closed() {
+            continue;
+        }
+        let max_level = max_level_for(&mesh);
+        for seed in 0..20 {
+            let scheme = if seed % 2 == 0 {
+                Scheme::Loop
+            } else {
+                Scheme::Butterfly
+            };
+            let view = random_view(&mesh, 100 + seed, 64);
+            let mut r = AdaptiveRefiner::new(
+                &mesh,
+                scheme,
+                &Creases::none(),
+                AdaptiveOptions {
+                    max_level,
+                    ..Default::default()
+                },
+            );
+            r.refine(&&view);
+            let t = r.tessellate();
+            assert_eq!(t.edge_defects(), (0, 0), "{name} view {seed}");
+            assert!(
+                t.normals.iter().all(|n| (n.length() - 1.0).abs() < 1e-9),
+                "{name}: unit normals"
+            );
+        }
+    }
+}
+
+#[test]
+fn after_refinement_no_leaf_satisfies_p_unless_a_budget_stopped_it() {
+    for name in ["bunny", "cube", "mech-holes-shark"] {
+        let mesh = load(name);
+        for (seed, max_level, max_triangles) in [
+            (1u64, 8u8, 60_000usize),
+            (2, 2, 1_000_000),
+            (3, 10, 1_000_000),
+        ] {
+            let view = random_view(&mesh, seed, 80);
+            let options = AdaptiveOptions {
+                max_level,
+                max_triangles,
+            };
+            let mut r = AdaptiveRefiner::new(&mesh, Scheme::Loop, &Creases::none(), options);
+            let stats = r.refine(&&view);
+            let h = r.hierarchy();
+            h.validate().unwrap();
+            let (eye, eps) = ((&view).eye(), (&view).angular_resolution());
+            let mut patch = Patch::default();
+            let mut unsatisfied = 0;
+            for (t, tri) in h.tris.iter().enumerate() {
+                if !tri.is_leaf() {
+                    continue;
+                }
+                let vol = leaf_volume(h, t as u32, &mut patch);
+                if angular_size(h, tri, eye) > eps && (&view).rays().restrict(&vol).is_some() {
+                    unsatisfied += 1;
+                    assert!(
+                        stats.stop != StopReason::Converged,
+                        "{name}: leaf {t} satisfies P after convergence"
+                    );
+                    if stats.stop == StopReason::MaxLevel {
+                        assert_eq!(
+                            tri.level, max_level,
+                            "{name}: only max-level leaves may satisfy P"
+                        );
+                    }
+                }
+            }
+            if stats.stop == StopReason::MaxTriangles {
+                assert!(
+                    stats.leaves + 3 > max_triangles && unsatisfied > 0,
+                    "{name}: {stats:?}"
+                );
+            }
+            assert_eq!(stats.leaves, h.tris.iter().filter(|t| t.is_leaf()).count());
+            // Statistics add up.
+            for it in &stats.iterations {
+                assert_eq!(it.redundancy, it.split - it.selected);
+            }
+        }
+    }
+}
