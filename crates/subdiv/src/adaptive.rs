@@ -185,6 +185,7 @@ impl AdaptiveRefiner {
         };
         let eye = view.eye();
         let eps = view.angular_resolution();
+        let cos_eps = eps.cos();
         // Ray subsets of triangles that may still be needed by their children.
         let mut rays: HashMap<u32, Option<V::Rays>> = HashMap::new();
         let root = view.rays();
@@ -194,10 +195,12 @@ impl AdaptiveRefiner {
             let mut fresh = std::mem::take(&mut self.fresh);
             fresh.retain(|&t| self.hierarchy.tris[t as usize].is_leaf());
             // Ray subsets of parents that were split without being evaluated.
+            let mut last = NONE;
             for &t in &fresh {
                 let p = self.hierarchy.tris[t as usize].parent;
-                if p != NONE {
+                if p != NONE && p != last {
                     self.ensure_rays(p, &root, &mut rays);
+                    last = p;
                 }
             }
             let h = &self.hierarchy;
@@ -206,14 +209,17 @@ impl AdaptiveRefiner {
                 .par_iter()
                 .map_init(Patch::default, |patch, &t| {
                     let tri = &h.tris[t as usize];
+                    // The cheap half of P first: most leaves are small enough.
+                    if !exceeds_angle(h, tri, eye, cos_eps) {
+                        return (t, false, false, None);
+                    }
                     let parent_rays = if tri.parent == NONE {
                         Some(root.clone())
                     } else {
                         rays.get(&tri.parent).cloned().flatten()
                     };
                     let sub = parent_rays.and_then(|r| r.restrict(&leaf_volume(h, t, patch)));
-                    let big = angular_size(h, tri, eye) > eps;
-                    let want = big && sub.is_some();
+                    let want = sub.is_some();
                     (
                         t,
                         want && tri.level < max_level,
@@ -292,81 +298,75 @@ impl AdaptiveRefiner {
     /// One pass: split `Q` of the selected leaves. Returns `true` if `max_triangles` stopped
     /// it.
     fn pass(&mut self, selected: &[u32], it: &mut IterationStats) -> bool {
-        let mut in_q = vec![false; 0];
         let mut q: Vec<u32> = Vec::new();
-        let mut fan = Fan::default();
-        let mut missing = Vec::new();
         let mut splitter = Splitter::default();
         for &t in selected {
-            // Make D(t) exist, then gather its leaves.
-            if self.ensure_neighbourhood(t, &mut splitter, &mut missing, &mut fan, it) {
+            // Make D(t) exist, then gather its leaves from t's fans.
+            if self.ensure_fans(t, &mut splitter, it) {
+                self.unmark(&q);
                 return true;
             }
-            for corner in 0..3 {
-                let complete = self.hierarchy.fan(t, corner, &mut fan);
-                debug_assert!(complete);
+            for fan in &splitter.patch.fans {
                 for &(u, _) in &fan.tris {
-                    if in_q.len() <= u as usize {
-                        in_q.resize(self.hierarchy.tris.len(), false);
-                    }
-                    if !in_q[u as usize] && self.hierarchy.tris[u as usize].is_leaf() {
-                        in_q[u as usize] = true;
+                    let tri = &mut self.hierarchy.tris[u as usize];
+                    if !tri.marked && tri.is_leaf() {
+                        tri.marked = true;
                         q.push(u);
                     }
                 }
             }
         }
-        q.sort_unstable();
+        // Q is in a deterministic order (selected leaves in order, their fans in order).
+        self.unmark(&q);
         it.split = q.len();
         it.redundancy = q.len() - it.selected;
         for &u in &q {
-            if self.hierarchy.tris[u as usize].is_leaf() {
-                if self.ensure_neighbourhood(u, &mut splitter, &mut missing, &mut fan, it) {
-                    return true;
-                }
-                if self.split_one(u, &mut splitter) {
-                    return true;
-                }
+            if self.hierarchy.tris[u as usize].is_leaf()
+                && (self.ensure_fans(u, &mut splitter, it) || self.split_gathered(u, &mut splitter))
+            {
+                return true;
             }
         }
         false
     }
 
-    /// Splits, recursively and coarsest first, what the existence rule needs before `t`
-    /// may be split. Returns `true` if `max_triangles` stopped it.
-    fn ensure_neighbourhood(
-        &mut self,
-        t: u32,
-        splitter: &mut Splitter,
-        missing: &mut Vec<u32>,
-        fan: &mut Fan,
-        it: &mut IterationStats,
-    ) -> bool {
+    fn unmark(&mut self, q: &[u32]) {
+        for &u in q {
+            self.hierarchy.tris[u as usize].marked = false;
+        }
+    }
+
+    /// Makes every triangle that shares a vertex with `t` exist at `t`'s level by splitting,
+    /// recursively and coarsest first, the leaves the existence rule names. On return
+    /// (`false`), `splitter.patch` holds `t`'s fans. Returns `true` if `max_triangles`
+    /// stopped it.
+    fn ensure_fans(&mut self, t: u32, splitter: &mut Splitter, it: &mut IterationStats) -> bool {
         loop {
-            self.hierarchy.missing_for(t, missing, fan);
-            if missing.is_empty() {
+            if splitter.patch.gather(&self.hierarchy, t) {
                 return false;
             }
-            let list = std::mem::take(missing);
-            for &q in &list {
+            let mut missing = Vec::new();
+            let mut fan = Fan::default();
+            self.hierarchy.missing_for(t, &mut missing, &mut fan);
+            debug_assert!(
+                !missing.is_empty(),
+                "an incomplete fan names what is missing"
+            );
+            for &q in &missing {
                 if !self.hierarchy.tris[q as usize].is_leaf() {
                     continue;
                 }
-                let mut inner = Vec::new();
-                if self.ensure_neighbourhood(q, splitter, &mut inner, fan, it) {
-                    return true;
-                }
-                if self.split_one(q, splitter) {
+                if self.ensure_fans(q, splitter, it) || self.split_gathered(q, splitter) {
                     return true;
                 }
                 it.closure += 1;
             }
-            *missing = list;
         }
     }
 
-    /// Splits leaf `t` (whose fans are complete). Returns `true` if `max_triangles` forbids.
-    fn split_one(&mut self, t: u32, splitter: &mut Splitter) -> bool {
+    /// Splits leaf `t`, whose fans `splitter.patch` holds. Returns `true` if
+    /// `max_triangles` forbids it.
+    fn split_gathered(&mut self, t: u32, splitter: &mut Splitter) -> bool {
         if self.leaves + 3 > self.options.max_triangles {
             return true;
         }
@@ -375,6 +375,21 @@ impl AdaptiveRefiner {
         self.fresh.extend(c..c + 4);
         self.leaves += 3;
         false
+    }
+
+    /// Splits one leaf under the existence rule, splitting coarser triangles first where a
+    /// neighbour is missing (the closure), without `P` or local areas. Returns the number of
+    /// closure splits, or `None` if `t` is not a leaf or `max_triangles` stopped it.
+    pub fn split_leaf(&mut self, t: u32) -> Option<usize> {
+        if !self.hierarchy.tris.get(t as usize)?.is_leaf() {
+            return None;
+        }
+        let mut splitter = Splitter::default();
+        let mut it = IterationStats::default();
+        if self.ensure_fans(t, &mut splitter, &mut it) || self.split_gathered(t, &mut splitter) {
+            return None;
+        }
+        Some(it.closure)
     }
 
     /// The tessellation of the current leaves (see [`crate::tessellation`]).
@@ -412,6 +427,15 @@ pub fn angular_size(h: &Hierarchy, tri: &Tri, eye: DVec3) -> f64 {
         .max(angle(d[2], d[0]))
 }
 
+/// Whether `ε(t) > ε_d`, given `cos ε_d`: some pair of corner directions is further apart.
+/// The same test as [`angular_size`]` > ε_d` without the inverse trigonometry.
+pub fn exceeds_angle(h: &Hierarchy, tri: &Tri, eye: DVec3, cos_eps: f64) -> bool {
+    let d = tri.v.map(|lv| {
+        (h.vertices[h.level_vertices[lv as usize].vertex as usize].limit - eye).normalize_or_zero()
+    });
+    d[0].dot(d[1]) < cos_eps || d[1].dot(d[2]) < cos_eps || d[2].dot(d[0]) < cos_eps
+}
+
 /// Reusable buffers for splitting.
 #[derive(Debug, Default)]
 struct Splitter {
@@ -419,16 +443,14 @@ struct Splitter {
 }
 
 impl Splitter {
-    /// The 1-to-4 split of leaf `t`: level-`k + 1` positions of its corners (if not made
-    /// yet) and of its edge points (shared with a split neighbour, or new with their limit
+    /// The 1-to-4 split of leaf `t`, whose complete fans `self.patch` holds: level-`k + 1`
+    /// positions of its corners (if not made yet) and of its edge points (shared with a split neighbour, or new with their limit
     /// and normal), four children, links.
     fn split(&mut self, h: &mut Hierarchy, t: u32) {
         let tri = h.tris[t as usize];
         debug_assert!(tri.is_leaf());
-        let complete = self.patch.gather(h, t);
-        assert!(
-            complete,
-            "split of triangle {t} without its fans (the existence rule)"
+        debug_assert!(
+            self.patch.fans[0].center == tri.v[0] && self.patch.fans[2].center == tri.v[2]
         );
         let mut up = [0u32; 3];
         for (i, slot) in up.iter_mut().enumerate() {
@@ -482,6 +504,7 @@ impl Splitter {
             level: tri.level + 1,
             boundary: 0,
             crease: 0,
+            marked: false,
         };
         let [a, b, c] = up;
         let [ab, bc, ca] = mid;

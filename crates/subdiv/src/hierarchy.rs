@@ -46,6 +46,8 @@ pub struct Tri {
     pub boundary: u8,
     /// Bit `j`: edge `j` lies on a tagged crease edge of the input.
     pub crease: u8,
+    /// Scratch mark for set membership during a pass (always `false` between passes).
+    pub marked: bool,
 }
 
 impl Tri {
@@ -218,6 +220,7 @@ impl Hierarchy {
                     level: 0,
                     boundary: 0,
                     crease: 0,
+                    marked: false,
                 };
                 for (j, &h) in hs.iter().enumerate() {
                     match mesh.twin(h) {

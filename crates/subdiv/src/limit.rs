@@ -57,9 +57,7 @@ fn apply_tangents(t: &TangentMasks, center: DVec3, ring: &[DVec3]) -> DVec3 {
 /// degenerate ring.
 pub fn loop_limit_normal(center: DVec3, ring: &[DVec3], nb: &VertexNeighbourhood) -> DVec3 {
     let n = match nb.kind {
-        VertexKind::Smooth if !nb.boundary => {
-            apply_tangents(&loop_scheme::interior_tangents(ring.len()), center, ring)
-        }
+        VertexKind::Smooth if !nb.boundary => interior_normal(ring),
         VertexKind::Crease { a, b } if nb.boundary => {
             debug_assert_eq!((a, b), (0, ring.len() - 1));
             sector_normal(center, ring)
@@ -74,6 +72,30 @@ pub fn loop_limit_normal(center: DVec3, ring: &[DVec3], nb: &VertexNeighbourhood
     };
     n.try_normalize()
         .unwrap_or_else(|| ring_fan_normal(center, ring, nb.boundary).normalize_or_zero())
+}
+
+/// `(Σ cos(2πj/n) v_j) × (Σ sin(2πj/n) v_j)`, as [`loop_scheme::interior_tangents`] gives,
+/// without building the masks.
+fn interior_normal(ring: &[DVec3]) -> DVec3 {
+    let n = ring.len();
+    let (mut t1, mut t2) = (DVec3::ZERO, DVec3::ZERO);
+    if n == 6 {
+        // The regular valence: cos and sin of multiples of 60°.
+        const C: [f64; 6] = [1.0, 0.5, -0.5, -1.0, -0.5, 0.5];
+        const S: f64 = 0.866_025_403_784_438_6;
+        const SN: [f64; 6] = [0.0, S, S, 0.0, -S, -S];
+        for j in 0..6 {
+            t1 += C[j] * ring[j];
+            t2 += SN[j] * ring[j];
+        }
+    } else {
+        for (j, &r) in ring.iter().enumerate() {
+            let (s, c) = (std::f64::consts::TAU * j as f64 / n as f64).sin_cos();
+            t1 += c * r;
+            t2 += s * r;
+        }
+    }
+    t1.cross(t2)
 }
 
 fn sector_normal(center: DVec3, sector: &[DVec3]) -> DVec3 {

@@ -42,6 +42,13 @@ pub fn vertex_point(h: &Hierarchy, fan: &Fan) -> DVec3 {
     match h.scheme {
         Scheme::Butterfly => center,
         Scheme::Loop => {
+            if !fan.boundary && fan.crease.iter().filter(|&&c| c).count() < 2 {
+                // Smooth interior vertex: (1 − nβ) v + β Σ v_j, without gathering.
+                let n = fan.ring.len();
+                let b = loop_scheme::beta(n);
+                let sum: DVec3 = fan.ring.iter().map(|&lv| h.pos(lv)).sum();
+                return (1.0 - n as f64 * b) * center + b * sum;
+            }
             let nb = fan.neighbourhood(h.sharp_boundary_corners);
             loop_scheme::vertex_point(&nb).apply(center, &positions(h, &fan.ring))
         }
@@ -191,19 +198,23 @@ pub fn edge_point_limit(
     let bc = loop_edge_in_fan(h, fb, fb.position_of(c).expect("c in b's ring"));
     let ca = loop_edge_in_fan(h, fa, fa.position_of(c).expect("c in a's ring"));
     let boundary = tri.boundary & (1 << j) != 0;
-    let mut ring = vec![b1, bc, ca, a1];
-    if !boundary {
+    let mut ring = [b1, bc, ca, a1, DVec3::ZERO, DVec3::ZERO];
+    let len = if boundary {
+        4
+    } else {
         // d: across the edge, before b in a's ring (and after a in b's).
         let d_in_a = (ja + na - 1) % na;
         let d_in_b = (jb + 1) % nbn;
-        ring.push(loop_edge_in_fan(h, fa, d_in_a));
-        ring.push(loop_edge_in_fan(h, fb, d_in_b));
-    }
+        ring[4] = loop_edge_in_fan(h, fa, d_in_a);
+        ring[5] = loop_edge_in_fan(h, fb, d_in_b);
+        6
+    };
+    let ring = &ring[..len];
     let creases: &[usize] = if tri.is_crease(j) { &[0, 3] } else { &[] };
-    let nb = VertexNeighbourhood::classify(ring.len(), boundary, creases, h.sharp_boundary_corners);
+    let nb = VertexNeighbourhood::classify(len, boundary, creases, h.sharp_boundary_corners);
     (
-        loop_scheme::limit_position(&nb).apply(m_pos, &ring),
-        loop_limit_normal(m_pos, &ring, &nb),
+        loop_scheme::limit_position(&nb).apply(m_pos, ring),
+        loop_limit_normal(m_pos, ring, &nb),
     )
 }
 

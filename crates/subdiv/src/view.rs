@@ -169,18 +169,21 @@ impl RaySet for PixelRect<'_> {
         // The pixels the box can cover: its corners' projections, unless a corner is not in
         // front of the eye (then keep the whole rectangle).
         let (mut x0, mut y0, mut x1, mut y1) = (self.x0, self.y0, self.x1, self.y1);
-        let projected: Option<Vec<(f64, f64)>> =
-            volume.corners().iter().map(|&c| v.project(c)).collect();
-        if let Some(pts) = projected {
-            let (lx, ly, hx, hy) = pts.iter().fold(
-                (
-                    f64::INFINITY,
-                    f64::INFINITY,
-                    f64::NEG_INFINITY,
-                    f64::NEG_INFINITY,
-                ),
-                |(a, b, c, d), &(x, y)| (a.min(x), b.min(y), c.max(x), d.max(y)),
-            );
+        let mut rect = Some((
+            f64::INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NEG_INFINITY,
+        ));
+        for c in volume.corners() {
+            rect = match (rect, v.project(c)) {
+                (Some((a, b, c, d)), Some((x, y))) => {
+                    Some((a.min(x), b.min(y), c.max(x), d.max(y)))
+                }
+                _ => None,
+            };
+        }
+        if let Some((lx, ly, hx, hy)) = rect {
             // Pixel i's centre is at i + 0.5.
             let clamp = |t: f64, lo: u32, hi: u32| t.clamp(f64::from(lo), f64::from(hi)) as u32;
             x0 = clamp((lx - 0.5).ceil(), self.x0, self.x1);

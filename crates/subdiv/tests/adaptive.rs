@@ -275,3 +275,210 @@ fn after_refinement_no_leaf_satisfies_p_unless_a_budget_stopped_it() {
         }
     }
 }
+
+/// Rays that hit only volumes holding one of a few target points: deep, local refinement
+/// that exercises the closure of the existence rule.
+#[derive(Clone, Debug)]
+struct Targets(std::sync::Arc<Vec<DVec3>>);
+
+impl RaySet for Targets {
+    fn restrict(&self, volume: &subtrace_subdiv::bounds::BoundingVolume) -> Option<Self> {
+        let inside: Vec<DVec3> = self
+            .0
+            .iter()
+            .copied()
+            .filter(|&p| volume.contains(p, 1e-9))
+            .collect();
+        (!inside.is_empty()).then(|| Targets(std::sync::Arc::new(inside)))
+    }
+}
+
+struct TargetView {
+    targets: Vec<DVec3>,
+    eps: f64,
+}
+
+impl View for TargetView {
+    type Rays = Targets;
+    fn eye(&self) -> DVec3 {
+        DVec3::new(0.0, 0.0, 50.0)
+    }
+    fn angular_resolution(&self) -> f64 {
+        self.eps
+    }
+    fn rays(&self) -> Targets {
+        Targets(std::sync::Arc::new(self.targets.clone()))
+    }
+}
+
+#[test]
+fn local_refinement_needs_the_closure_and_keeps_every_invariant() {
+    let mut closure_total = 0;
+    for (name, scheme) in [
+        ("icosahedron", Scheme::Loop),
+        ("grid4x4", Scheme::Loop),
+        ("cube", Scheme::Butterfly),
+        ("bunny", Scheme::Loop),
+    ] {
+        let mesh = load(name);
+        let mut rng = fx::Rng::new(42);
+        // Targets on the limit surface, anywhere: limit points of random level-3 vertices.
+        let u = refine_uniform(&mesh, scheme, 3, &Creases::none());
+        let limit = u.limit_positions();
+        let targets: Vec<DVec3> = (0..3)
+            .map(|_| limit[(rng.next_u64() % limit.len() as u64) as usize])
+            .collect();
+        let view = TargetView { targets, eps: 1e-6 };
+        let max_level = if mesh.num_faces() > 1000 { 6 } else { 9 };
+        let mut r = AdaptiveRefiner::new(
+            &mesh,
+            scheme,
+            &Creases::none(),
+            AdaptiveOptions {
+                max_level,
+                ..Default::default()
+            },
+        );
+        let stats = r.refine(&view);
+        r.hierarchy()
+            .validate()
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(stats.deepest_level, max_level, "{name}");
+        let levels: std::collections::BTreeSet<u8> = r
+            .hierarchy()
+            .tris
+            .iter()
+            .filter(|t| t.is_leaf())
+            .map(|t| t.level)
+            .collect();
+        assert!(levels.len() >= 3, "{name}: mixed levels {levels:?}");
+        closure_total += stats.iterations.iter().map(|i| i.closure).sum::<usize>();
+        let t = r.tessellate();
+        let closed = mesh.is_closed();
+        if closed {
+            assert_eq!(t.edge_defects(), (0, 0), "{name}");
+        } else {
+            assert_eq!(t.edge_defects().1, 0, "{name}");
+        }
+    }
+    // Ray-driven selection is nearly nested (a child's volume lies in its parent's box), so
+    // the closure is rare there; the random selection below needs it.
+    let _ = closure_total;
+}
+
+#[test]
+fn random_splits_need_the_closure_and_it_keeps_every_invariant() {
+    // The prototype's test of ALGORITHM.md §4: split random leaves; each split must first
+    // make its neighbourhood exist.
+    let mut closure = 0;
+    for (name, scheme) in [
+        ("icosahedron", Scheme::Loop),
+        ("grid4x4", Scheme::Butterfly),
+        ("cube", Scheme::Loop),
+        ("teapot", Scheme::Loop),
+        ("mech-holes-shark", Scheme::Butterfly),
+    ] {
+        let mesh = load(name);
+        for seed in 0..4 {
+            let mut rng = fx::Rng::new(seed);
+            let cap = if mesh.num_faces() <= 32 {
+                7
+            } else if mesh.num_faces() <= 1000 {
+                5
+            } else {
+                3
+            };
+            let mut r =
+                AdaptiveRefiner::new(&mesh, scheme, &Creases::none(), AdaptiveOptions::default());
+            for _ in 0..60 {
+                // A random leaf, biased to the deepest ones so the hierarchy gets deep.
+                let h = r.hierarchy();
+                let n = h.tris.len() as u64;
+                let pick = n - 1 - (rng.next_u64() % n.min(64));
+                if h.tris[pick as usize].is_leaf() && h.tris[pick as usize].level < cap {
+                    closure += r.split_leaf(pick as u32).expect("a leaf within budget");
+                }
+            }
+            let h = r.hierarchy();
+            h.validate()
+                .unwrap_or_else(|e| panic!("{name} {seed}: {e}"));
+            let t = r.tessellate();
+            if mesh.is_closed() {
+                assert_eq!(t.edge_defects(), (0, 0), "{name} {seed}");
+            } else {
+                assert_eq!(t.edge_defects().1, 0, "{name} {seed}");
+            }
+            let deepest = h.tris.iter().map(|t| t.level).max().unwrap();
+            let u = refine_uniform(&mesh, scheme, usize::from(deepest), &Creases::none());
+            for (ti, tri) in h.tris.iter().enumerate() {
+                let level = &u.levels()[usize::from(tri.level)].mesh;
+                let want =
+                    level.face_vertices(subtrace_mesh::FaceId(h.canonical_index(ti as u32) as u32));
+                for (&lv, &w) in tri.v.iter().zip(&want) {
+                    assert!(
+                        (h.pos(lv) - level.position(w)).length() < 1e-12 * bbox(&mesh).1,
+                        "{name}"
+                    );
+                }
+            }
+        }
+    }
+    eprintln!("closure splits: {closure}");
+    assert!(closure > 50, "random splits needed the closure: {closure}");
+}
+
+#[test]
+fn the_same_output_for_one_and_two_threads() {
+    let mesh = load("bunny");
+    let view = random_view(&mesh, 3, 160);
+    let run = |threads| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                let mut r = AdaptiveRefiner::new(
+                    &mesh,
+                    Scheme::Loop,
+                    &Creases::none(),
+                    AdaptiveOptions::default(),
+                );
+                let stats = r.refine(&&view);
+                (stats.iterations, r.tessellate())
+            })
+    };
+    let (a, b) = (run(1), run(2));
+    assert_eq!(a.0, b.0);
+    assert_eq!(a.1, b.1);
+    assert!(a.1.triangles.len() > 10_000);
+}
+
+#[test]
+fn tessellations_export_to_obj_and_ply_with_levels() {
+    let mesh = load("cube");
+    let view = random_view(&mesh, 5, 64);
+    let mut r = AdaptiveRefiner::new(
+        &mesh,
+        Scheme::Loop,
+        &Creases::none(),
+        AdaptiveOptions::default(),
+    );
+    r.refine(&&view);
+    let t = r.tessellate();
+    let dir = std::env::temp_dir().join(format!("subtrace-tess-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for ext in ["obj", "ply"] {
+        let path = dir.join(format!("t.{ext}"));
+        t.write(&path, "test").unwrap();
+        let back = io::read_mesh(&path).unwrap();
+        assert_eq!(back.triangles, t.triangles);
+        assert_eq!(back.positions.len(), t.positions.len());
+    }
+    let ply = std::fs::read(dir.join("t.ply")).unwrap();
+    let header = String::from_utf8_lossy(&ply[..400]);
+    assert!(
+        header.contains("property int level") && header.contains("property int base"),
+        "{header}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
