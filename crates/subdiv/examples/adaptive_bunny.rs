@@ -17,6 +17,14 @@ fn main() {
         args.get(1).copied().unwrap_or(1080.0) as u32,
     );
     let near = args.get(2).copied().unwrap_or(1.0);
+    let threads = std::env::var("THREADS")
+        .ok()
+        .and_then(|t| t.parse().ok())
+        .unwrap_or(0);
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build_global()
+        .unwrap();
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/meshes/bunny.obj");
     let (mesh, _) = io::read_mesh(&path)
         .unwrap()

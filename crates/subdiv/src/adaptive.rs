@@ -11,11 +11,11 @@
 //! A leaf's `P` depends only on the leaf, so evaluating it once, in the pass after the leaf
 //! was made, is the same as evaluating every leaf in every pass.
 
-use std::collections::HashMap;
 use std::time::{Duration, Instant};
 
 use glam::DVec3;
 use rayon::prelude::*;
+use rustc_hash::FxHashMap;
 use subtrace_mesh::HalfEdgeMesh;
 
 use crate::bounds::BoundingVolume;
@@ -31,7 +31,8 @@ use crate::view::{RaySet, View};
 pub struct AdaptiveOptions {
     /// No triangle is split beyond this level. Default: 16.
     pub max_level: u8,
-    /// Refinement stops once the leaves reach this many triangles. Default: 50 million.
+    /// Refinement stops once the leaves reach this many triangles. Default: 20 million
+    /// (about 3.6 GB of hierarchy and tessellation at the measured ~180 bytes per triangle).
     pub max_triangles: usize,
 }
 
@@ -39,7 +40,7 @@ impl Default for AdaptiveOptions {
     fn default() -> Self {
         Self {
             max_level: 16,
-            max_triangles: 50_000_000,
+            max_triangles: 20_000_000,
         }
     }
 }
@@ -187,16 +188,23 @@ impl AdaptiveRefiner {
         let eps = view.angular_resolution();
         let cos_eps = eps.cos();
         // Ray subsets of triangles that may still be needed by their children.
-        let mut rays: HashMap<u32, Option<V::Rays>> = HashMap::new();
+        let mut rays: FxHashMap<u32, Option<V::Rays>> = FxHashMap::default();
         let root = view.rays();
         loop {
             let t0 = Instant::now();
             // Fresh triangles split again in the same pass are not leaves any more.
             let mut fresh = std::mem::take(&mut self.fresh);
             fresh.retain(|&t| self.hierarchy.tris[t as usize].is_leaf());
+            // The cheap half of P first, ε(t) > ε_d: most fresh leaves are small enough.
+            let h = &self.hierarchy;
+            let big: Vec<u32> = fresh
+                .par_iter()
+                .copied()
+                .filter(|&t| exceeds_angle(h, &h.tris[t as usize], eye, cos_eps))
+                .collect();
             // Ray subsets of parents that were split without being evaluated.
             let mut last = NONE;
-            for &t in &fresh {
+            for &t in &big {
                 let p = self.hierarchy.tris[t as usize].parent;
                 if p != NONE && p != last {
                     self.ensure_rays(p, &root, &mut rays);
@@ -204,27 +212,18 @@ impl AdaptiveRefiner {
                 }
             }
             let h = &self.hierarchy;
-            let max_level = self.options.max_level;
-            let evaluated: Vec<(u32, bool, bool, Option<V::Rays>)> = fresh
+            let evaluated: Vec<(u32, Option<V::Rays>)> = big
                 .par_iter()
                 .map_init(Patch::default, |patch, &t| {
                     let tri = &h.tris[t as usize];
-                    // The cheap half of P first: most leaves are small enough.
-                    if !exceeds_angle(h, tri, eye, cos_eps) {
-                        return (t, false, false, None);
-                    }
                     let parent_rays = if tri.parent == NONE {
                         Some(root.clone())
                     } else {
                         rays.get(&tri.parent).cloned().flatten()
                     };
-                    let sub = parent_rays.and_then(|r| r.restrict(&leaf_volume(h, t, patch)));
-                    let want = sub.is_some();
                     (
                         t,
-                        want && tri.level < max_level,
-                        want && tri.level >= max_level,
-                        sub,
+                        parent_rays.and_then(|r| r.restrict(&leaf_volume(h, t, patch))),
                     )
                 })
                 .collect();
@@ -232,12 +231,16 @@ impl AdaptiveRefiner {
             // others are recomputed from the root if a leaf is split later.
             rays.clear();
             let mut selected = Vec::new();
-            for (t, p, held, sub) in evaluated {
-                if p {
+            for (t, sub) in evaluated {
+                if sub.is_none() {
+                    continue;
+                }
+                if self.hierarchy.tris[t as usize].level < self.options.max_level {
                     selected.push(t);
                     rays.insert(t, sub);
+                } else {
+                    stats.held_at_max_level += 1;
                 }
-                stats.held_at_max_level += usize::from(held);
             }
             stats.time_predicate += t0.elapsed();
             if selected.is_empty() {
@@ -278,7 +281,7 @@ impl AdaptiveRefiner {
     }
 
     /// Computes (and keeps) the ray subset of `t` and of its ancestors as needed.
-    fn ensure_rays<R: RaySet>(&self, t: u32, root: &R, rays: &mut HashMap<u32, Option<R>>) {
+    fn ensure_rays<R: RaySet>(&self, t: u32, root: &R, rays: &mut FxHashMap<u32, Option<R>>) {
         if rays.contains_key(&t) {
             return;
         }

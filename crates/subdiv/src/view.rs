@@ -138,7 +138,7 @@ impl PinholeView {
 
 /// A rectangle of pixels `[x0, x1) × [y0, y1)` of a [`PinholeView`]: the rays through
 /// their centres.
-#[derive(Clone, Debug)]
+#[derive(Clone, Copy, Debug)]
 pub struct PixelRect<'a> {
     view: &'a PinholeView,
     /// Left column.
@@ -154,60 +154,65 @@ pub struct PixelRect<'a> {
 impl PixelRect<'_> {
     /// The number of rays.
     pub fn len(&self) -> usize {
-        (self.x1 - self.x0) as usize * (self.y1 - self.y0) as usize
+        (self.x1.saturating_sub(self.x0)) as usize * (self.y1.saturating_sub(self.y0)) as usize
     }
 
     /// Whether the rectangle is empty.
     pub fn is_empty(&self) -> bool {
-        self.len() == 0
+        self.x0 >= self.x1 || self.y0 >= self.y1
     }
 }
+
+/// Rectangles of at most this many rays are tested ray by ray; larger ones are kept whole
+/// (a conservative answer: the volume is large on screen, and its children are tested
+/// exactly once they are small).
+const EXACT_TEST_MAX_RAYS: usize = 256;
 
 impl RaySet for PixelRect<'_> {
     fn restrict(&self, volume: &BoundingVolume) -> Option<Self> {
         let v = self.view;
-        // The pixels the box can cover: its corners' projections, unless a corner is not in
-        // front of the eye (then keep the whole rectangle).
-        let (mut x0, mut y0, mut x1, mut y1) = (self.x0, self.y0, self.x1, self.y1);
-        let mut rect = Some((
-            f64::INFINITY,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::NEG_INFINITY,
-        ));
-        for c in volume.corners() {
-            rect = match (rect, v.project(c)) {
-                (Some((a, b, c, d)), Some((x, y))) => {
-                    Some((a.min(x), b.min(y), c.max(x), d.max(y)))
-                }
-                _ => None,
-            };
-        }
-        if let Some((lx, ly, hx, hy)) = rect {
-            // Pixel i's centre is at i + 0.5.
-            let clamp = |t: f64, lo: u32, hi: u32| t.clamp(f64::from(lo), f64::from(hi)) as u32;
-            x0 = clamp((lx - 0.5).ceil(), self.x0, self.x1);
-            x1 = clamp((hx - 0.5).floor() + 1.0, self.x0, self.x1);
-            y0 = clamp((ly - 0.5).ceil(), self.y0, self.y1);
-            y1 = clamp((hy - 0.5).floor() + 1.0, self.y0, self.y1);
-        }
-        if x0 >= x1 || y0 >= y1 {
+        let corners = volume.corners();
+        let depth = |c: &DVec3| (*c - v.eye).dot(v.forward);
+        // Every ray leaves the eye forwards: a volume wholly behind the eye is never hit.
+        if corners.iter().all(|c| depth(c) <= 0.0) {
             return None;
         }
-        // Exact test: does any ray of the rectangle hit the volume?
-        let any = (y0..y1).any(|y| {
-            (x0..x1).any(|x| {
+        let mut rect = *self;
+        if corners.iter().all(|c| depth(c) > 0.0) {
+            // The pixels whose centres the box's projection can cover.
+            let (mut lx, mut ly, mut hx, mut hy) = (
+                f64::INFINITY,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                f64::NEG_INFINITY,
+            );
+            for c in &corners {
+                let Some((x, y)) = v.project(*c) else {
+                    return Some(*self); // at the eye plane: keep the whole rectangle
+                };
+                (lx, ly, hx, hy) = (lx.min(x), ly.min(y), hx.max(x), hy.max(y));
+            }
+            // Pixel i's centre is at i + 0.5.
+            let clamp = |t: f64, lo: u32, hi: u32| t.clamp(f64::from(lo), f64::from(hi)) as u32;
+            rect.x0 = clamp((lx - 0.5).ceil(), self.x0, self.x1);
+            rect.x1 = clamp((hx - 0.5).floor() + 1.0, self.x0, self.x1);
+            rect.y0 = clamp((ly - 0.5).ceil(), self.y0, self.y1);
+            rect.y1 = clamp((hy - 0.5).floor() + 1.0, self.y0, self.y1);
+            if rect.is_empty() {
+                return None;
+            }
+        }
+        if rect.len() > EXACT_TEST_MAX_RAYS {
+            return Some(rect);
+        }
+        // Exact: does any ray of the rectangle hit the volume?
+        let any = (rect.y0..rect.y1).any(|y| {
+            (rect.x0..rect.x1).any(|x| {
                 let d = v.direction(f64::from(x) + 0.5, f64::from(y) + 0.5);
                 volume.ray_interval(v.eye, d, f64::INFINITY).is_some()
             })
         });
-        any.then_some(PixelRect {
-            view: v,
-            x0,
-            y0,
-            x1,
-            y1,
-        })
+        any.then_some(rect)
     }
 }
 
