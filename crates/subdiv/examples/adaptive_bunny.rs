@@ -43,12 +43,12 @@ fn main() {
         h,
     );
     let t0 = Instant::now();
-    let mut r = AdaptiveRefiner::new(
-        &mesh,
-        Scheme::Loop,
-        &Creases::none(),
-        AdaptiveOptions::default(),
-    );
+    let cull = std::env::var("CULL").is_ok_and(|v| v == "1");
+    let options = AdaptiveOptions {
+        cull_back_facing: cull,
+        ..AdaptiveOptions::default()
+    };
+    let mut r = AdaptiveRefiner::new(&mesh, Scheme::Loop, &Creases::none(), options);
     let stats = r.refine(&&view);
     let t1 = Instant::now();
     let tess = r.tessellate();

@@ -34,12 +34,17 @@ pub struct AdaptiveOptions {
     /// Refinement stops once the leaves reach this many triangles. Default: 20 million
     /// (about 3.6 GB of hierarchy and tessellation at the measured ~180 bytes per triangle).
     pub max_triangles: usize,
+    /// Beyond the paper: on a closed mesh, do not refine a leaf whose patch faces wholly
+    /// away from the eye (see [`faces_away`]). Off by default: shadow and mirror rays still
+    /// see the back of a surface.
+    pub cull_back_facing: bool,
 }
 
 impl Default for AdaptiveOptions {
     fn default() -> Self {
         Self {
             max_level: 16,
+            cull_back_facing: false,
             max_triangles: 20_000_000,
         }
     }
@@ -117,6 +122,8 @@ mod secs {
 #[derive(Clone, Debug)]
 pub struct AdaptiveRefiner {
     hierarchy: Hierarchy,
+    /// Whether the base mesh is closed (back-face culling applies only then).
+    closed: bool,
     options: AdaptiveOptions,
     /// Leaves made since the last pass (to evaluate next).
     fresh: Vec<u32>,
@@ -161,6 +168,7 @@ impl AdaptiveRefiner {
         let n = hierarchy.tris.len();
         Self {
             hierarchy,
+            closed: mesh.is_closed(),
             options,
             fresh: (0..n as u32).collect(),
             leaves: n,
@@ -212,6 +220,7 @@ impl AdaptiveRefiner {
                 }
             }
             let h = &self.hierarchy;
+            let cull = self.options.cull_back_facing && self.closed;
             let evaluated: Vec<(u32, Option<V::Rays>)> = big
                 .par_iter()
                 .map_init(Patch::default, |patch, &t| {
@@ -221,10 +230,11 @@ impl AdaptiveRefiner {
                     } else {
                         rays.get(&tri.parent).cloned().flatten()
                     };
-                    (
-                        t,
-                        parent_rays.and_then(|r| r.restrict(&leaf_volume(h, t, patch))),
-                    )
+                    let volume = leaf_volume(h, t, patch);
+                    if cull && faces_away(h, patch, &volume, eye) {
+                        return (t, None);
+                    }
+                    (t, parent_rays.and_then(|r| r.restrict(&volume)))
                 })
                 .collect();
             // Only the selected leaves' subsets are needed again (by their children); the
@@ -428,6 +438,50 @@ pub fn angular_size(h: &Hierarchy, tri: &Tri, eye: DVec3) -> f64 {
     angle(d[0], d[1])
         .max(angle(d[1], d[2]))
         .max(angle(d[2], d[0]))
+}
+
+/// Whether the patch whose corner fans `patch` holds faces wholly away from `eye`: the cone
+/// of the unit normals of the control faces around its corners (axis `a`, half-angle `θ`)
+/// and the cone of directions from the eye to its volume (axis `v`, half-angle `φ`) satisfy
+/// `∠(a, v) + θ + φ < 90°`, so every normal points away from every line of sight.
+///
+/// The control faces' normal cone is the usual estimate of the limit patch's normals, not a
+/// proven bound; the test widens it by a quarter, and refuses (returns `false`) when the
+/// cone is wider than 60° or the eye is inside the volume's bounding sphere.
+pub fn faces_away(h: &Hierarchy, patch: &Patch, volume: &BoundingVolume, eye: DVec3) -> bool {
+    let mut normals = Vec::with_capacity(24);
+    for fan in &patch.fans {
+        let c = h.pos(fan.center);
+        let n = fan.ring.len();
+        let faces = if fan.boundary { n.saturating_sub(1) } else { n };
+        for j in 0..faces {
+            let (a, b) = (h.pos(fan.ring[j]), h.pos(fan.ring[(j + 1) % n]));
+            match (a - c).cross(b - c).try_normalize() {
+                Some(f) => normals.push(f),
+                None => return false,
+            }
+        }
+    }
+    let Some(axis) = normals.iter().copied().sum::<DVec3>().try_normalize() else {
+        return false;
+    };
+    let theta = 1.25
+        * normals
+            .iter()
+            .map(|n| n.angle_between(axis))
+            .fold(0.0f64, f64::max);
+    if theta > 60f64.to_radians() {
+        return false;
+    }
+    let centre = (volume.min + volume.max) / 2.0;
+    let radius = (volume.max - volume.min).length() / 2.0;
+    let to = centre - eye;
+    let dist = to.length();
+    if dist <= radius {
+        return false;
+    }
+    let phi = (radius / dist).asin();
+    axis.angle_between(to) + theta + phi < std::f64::consts::FRAC_PI_2
 }
 
 /// Whether `ε(t) > ε_d`, given `cos ε_d`: some pair of corner directions is further apart.

@@ -234,6 +234,7 @@ fn after_refinement_no_leaf_satisfies_p_unless_a_budget_stopped_it() {
             let options = AdaptiveOptions {
                 max_level,
                 max_triangles,
+                ..AdaptiveOptions::default()
             };
             let mut r = AdaptiveRefiner::new(&mesh, Scheme::Loop, &Creases::none(), options);
             let stats = r.refine(&&view);
@@ -312,8 +313,7 @@ impl View for TargetView {
 }
 
 #[test]
-fn local_refinement_needs_the_closure_and_keeps_every_invariant() {
-    let mut closure_total = 0;
+fn local_refinement_around_targets_keeps_every_invariant() {
     for (name, scheme) in [
         ("icosahedron", Scheme::Loop),
         ("grid4x4", Scheme::Loop),
@@ -352,7 +352,6 @@ fn local_refinement_needs_the_closure_and_keeps_every_invariant() {
             .map(|t| t.level)
             .collect();
         assert!(levels.len() >= 3, "{name}: mixed levels {levels:?}");
-        closure_total += stats.iterations.iter().map(|i| i.closure).sum::<usize>();
         let t = r.tessellate();
         let closed = mesh.is_closed();
         if closed {
@@ -361,9 +360,9 @@ fn local_refinement_needs_the_closure_and_keeps_every_invariant() {
             assert_eq!(t.edge_defects().1, 0, "{name}");
         }
     }
-    // Ray-driven selection is nearly nested (a child's volume lies in its parent's box), so
-    // the closure is rare there; the random selection below needs it.
-    let _ = closure_total;
+    // Ray-driven selection is nearly nested (a child's volume lies in its parent's box and a
+    // child is hit only if its parent was), so the closure is rare here: the random splits
+    // below exercise it.
 }
 
 #[test]
@@ -481,4 +480,55 @@ fn tessellations_export_to_obj_and_ply_with_levels() {
         "{header}"
     );
     std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn back_face_culling_refines_less_and_leaves_no_front_facing_leaf_unrefined() {
+    use subtrace_subdiv::adaptive::faces_away;
+    for name in ["bunny", "icosahedron", "knot1"] {
+        let mesh = load(name);
+        let view = random_view(&mesh, 11, 120);
+        let plain = {
+            let mut r = AdaptiveRefiner::new(
+                &mesh,
+                Scheme::Loop,
+                &Creases::none(),
+                AdaptiveOptions {
+                    max_level: 6,
+                    ..Default::default()
+                },
+            );
+            r.refine(&&view);
+            r.leaf_count()
+        };
+        let options = AdaptiveOptions {
+            max_level: 6,
+            cull_back_facing: true,
+            ..Default::default()
+        };
+        let mut r = AdaptiveRefiner::new(&mesh, Scheme::Loop, &Creases::none(), options);
+        let stats = r.refine(&&view);
+        assert!(
+            r.leaf_count() < plain,
+            "{name}: {} vs {plain}",
+            r.leaf_count()
+        );
+        let h = r.hierarchy();
+        h.validate().unwrap();
+        assert_eq!(r.tessellate().edge_defects(), (0, 0), "{name}");
+        let (eye, eps) = ((&view).eye(), (&view).angular_resolution());
+        let mut patch = Patch::default();
+        for (t, tri) in h.tris.iter().enumerate() {
+            if !tri.is_leaf() || tri.level >= 6 || angular_size(h, tri, eye) <= eps {
+                continue;
+            }
+            let vol = leaf_volume(h, t as u32, &mut patch);
+            let hit = (&view).rays().restrict(&vol).is_some();
+            assert!(
+                !hit || faces_away(h, &patch, &vol, eye),
+                "{name}: front-facing leaf {t} left unrefined ({:?})",
+                stats.stop
+            );
+        }
+    }
 }
