@@ -1,0 +1,66 @@
+//! Criterion benchmark of the ray search: primary closest-hit rays through the pixel
+//! centres of a 1920×1080 view of the bunny (uniform Loop level 3 at the limit: 235k
+//! triangles, the size Embree's figure in the issue is for), one and two threads.
+//! Run: `cargo bench -p subtrace-render --bench rays`; rays/s = 2,073,600 / time.
+
+use std::hint::black_box;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use glam::{DVec3, Vec3};
+use rayon::prelude::*;
+use subtrace_mesh::{BuildOptions, io};
+use subtrace_render::Bvh;
+use subtrace_subdiv::{Creases, PinholeView, Scheme, refine_uniform};
+
+fn bench(c: &mut Criterion) {
+    let soup = io::read_mesh(&subtrace_fixtures::data_meshes_dir().join("bunny.obj")).unwrap();
+    let (mesh, _) = soup.build(&BuildOptions::default()).unwrap();
+    let s = refine_uniform(&mesh, Scheme::Loop, 3, &Creases::none());
+    let positions: Vec<Vec3> = s.limit_positions().iter().map(|p| p.as_vec3()).collect();
+    let triangles: Vec<[u32; 3]> = s.finest().mesh.triangles().collect();
+    let bvh = Bvh::new(&positions, &triangles);
+    let (lo, hi) = mesh.bounding_box().unwrap();
+    let centre = (lo + hi) / 2.0;
+    let dist = (hi.y - lo.y) / 2.0 / 15f64.to_radians().tan() * 1.05;
+    let view = PinholeView::new(
+        centre + DVec3::new(0.0, 0.0, dist),
+        centre,
+        DVec3::Y,
+        30.0,
+        1920,
+        1080,
+    );
+    let eye = view.eye.as_vec3();
+    let trace_row = |y: u32| {
+        (0..1920u32)
+            .filter(|&x| {
+                let d = view
+                    .direction(f64::from(x) + 0.5, f64::from(y) + 0.5)
+                    .as_vec3();
+                bvh.closest_hit(eye, d, 0.0, f32::INFINITY).is_some()
+            })
+            .count()
+    };
+    let mut g = c.benchmark_group("rays");
+    g.sample_size(10);
+    for threads in [1usize, 2] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        g.bench_function(
+            format!("primary_1920x1080_bunny235k_{threads}_threads"),
+            |b| {
+                b.iter(|| {
+                    pool.install(|| {
+                        black_box((0..1080u32).into_par_iter().map(trace_row).sum::<usize>())
+                    })
+                })
+            },
+        );
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

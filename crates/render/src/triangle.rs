@@ -1,0 +1,162 @@
+//! The watertight ray/triangle test of Woop, Benthin and Wald (2013), with barycentrics.
+//!
+//! The ray is sheared and scaled so that it runs along +z from the origin; the triangle's
+//! vertices are transformed the same way and the test becomes a 2D edge-function test whose
+//! results are consistent for the two triangles that share an edge, so no ray passes
+//! between them. Edge functions that come out exactly zero in f32 are recomputed in f64, as
+//! the paper prescribes.
+
+use glam::Vec3;
+
+/// A ray prepared for the watertight test: the permutation and shear of its direction.
+#[derive(Clone, Copy, Debug)]
+pub struct PreparedRay {
+    /// Origin.
+    pub origin: Vec3,
+    /// Direction (not necessarily unit).
+    pub dir: Vec3,
+    kx: usize,
+    ky: usize,
+    kz: usize,
+    sx: f32,
+    sy: f32,
+    sz: f32,
+}
+
+/// Where a ray hits a triangle: `p = (1 − u − v) v0 + u v1 + v v2`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TriangleHit {
+    /// Ray parameter.
+    pub t: f32,
+    /// Barycentric weight of `v1`.
+    pub u: f32,
+    /// Barycentric weight of `v2`.
+    pub v: f32,
+}
+
+impl PreparedRay {
+    /// Prepares `origin + t·dir`.
+    pub fn new(origin: Vec3, dir: Vec3) -> Self {
+        let a = dir.abs();
+        let kz = if a.x >= a.y && a.x >= a.z {
+            0
+        } else if a.y >= a.z {
+            1
+        } else {
+            2
+        };
+        let mut kx = (kz + 1) % 3;
+        let mut ky = (kx + 1) % 3;
+        if dir[kz] < 0.0 {
+            std::mem::swap(&mut kx, &mut ky);
+        }
+        Self {
+            origin,
+            dir,
+            kx,
+            ky,
+            kz,
+            sx: dir[kx] / dir[kz],
+            sy: dir[ky] / dir[kz],
+            sz: 1.0 / dir[kz],
+        }
+    }
+
+    /// The hit with triangle `(v0, v1, v2)` in `(t_min, t_max)`, either side.
+    #[inline]
+    pub fn intersect(
+        &self,
+        v0: Vec3,
+        v1: Vec3,
+        v2: Vec3,
+        t_min: f32,
+        t_max: f32,
+    ) -> Option<TriangleHit> {
+        let (kx, ky, kz) = (self.kx, self.ky, self.kz);
+        let a = v0 - self.origin;
+        let b = v1 - self.origin;
+        let c = v2 - self.origin;
+        let ax = a[kx] - self.sx * a[kz];
+        let ay = a[ky] - self.sy * a[kz];
+        let bx = b[kx] - self.sx * b[kz];
+        let by = b[ky] - self.sy * b[kz];
+        let cx = c[kx] - self.sx * c[kz];
+        let cy = c[ky] - self.sy * c[kz];
+        let mut u = cx * by - cy * bx;
+        let mut v = ax * cy - ay * cx;
+        let mut w = bx * ay - by * ax;
+        if u == 0.0 || v == 0.0 || w == 0.0 {
+            let (ax, ay, bx, by, cx, cy) = (
+                f64::from(ax),
+                f64::from(ay),
+                f64::from(bx),
+                f64::from(by),
+                f64::from(cx),
+                f64::from(cy),
+            );
+            u = (cx * by - cy * bx) as f32;
+            v = (ax * cy - ay * cx) as f32;
+            w = (bx * ay - by * ax) as f32;
+        }
+        if (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0) {
+            return None;
+        }
+        let det = u + v + w;
+        if det == 0.0 {
+            return None;
+        }
+        let az = self.sz * a[kz];
+        let bz = self.sz * b[kz];
+        let cz = self.sz * c[kz];
+        let t_scaled = u * az + v * bz + w * cz;
+        let inv = 1.0 / det;
+        let t = t_scaled * inv;
+        if !(t > t_min && t < t_max) {
+            return None;
+        }
+        Some(TriangleHit {
+            t,
+            u: v * inv,
+            v: w * inv,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hits_inside_misses_outside_with_barycentrics() {
+        let (a, b, c) = (Vec3::ZERO, Vec3::X, Vec3::Y);
+        let r = PreparedRay::new(Vec3::new(0.25, 0.5, 1.0), Vec3::new(0.0, 0.0, -1.0));
+        let h = r.intersect(a, b, c, 0.0, f32::INFINITY).unwrap();
+        assert!((h.t - 1.0).abs() < 1e-6 && (h.u - 0.25).abs() < 1e-6 && (h.v - 0.5).abs() < 1e-6);
+        // From behind too.
+        let back = PreparedRay::new(Vec3::new(0.25, 0.5, -1.0), Vec3::Z);
+        assert!(back.intersect(a, b, c, 0.0, f32::INFINITY).is_some());
+        let miss = PreparedRay::new(Vec3::new(0.75, 0.75, 1.0), Vec3::new(0.0, 0.0, -1.0));
+        assert!(miss.intersect(a, b, c, 0.0, f32::INFINITY).is_none());
+        assert!(r.intersect(a, b, c, 0.0, 0.5).is_none(), "beyond t_max");
+    }
+
+    #[test]
+    fn a_ray_through_a_shared_edge_hits_exactly_one_or_both_never_neither() {
+        // Two triangles sharing the diagonal of the unit square; rays along the diagonal.
+        let (p0, p1, p2, p3) = (Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y);
+        for i in 0..1000 {
+            let s = i as f32 / 1000.0;
+            let r = PreparedRay::new(Vec3::new(s, s, 3.0), Vec3::new(0.001 * s, -0.0007, -1.0));
+            let h1 = r.intersect(p0, p1, p2, 0.0, f32::INFINITY).is_some();
+            let h2 = r.intersect(p0, p2, p3, 0.0, f32::INFINITY).is_some();
+            let inside = {
+                let x = s + 0.001 * s * 3.0;
+                let y = s - 0.0007 * 3.0;
+                (0.0..=1.0).contains(&x) && (0.0..=1.0).contains(&y)
+            };
+            if inside {
+                assert!(h1 || h2, "ray {i} escaped through the shared edge");
+            }
+        }
+    }
+}
