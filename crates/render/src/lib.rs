@@ -1,7 +1,9 @@
-//! subtrace-render: ray tracing of subtrace tessellations (and of plain triangle meshes).
-//! This first part holds the ray search: a watertight ray/triangle test with barycentrics
-//! and a BVH (obvhs's CWBVH) that runs it. Cameras, shading, film layers and image output
-//! come next (see the ray tracer issue).
+//! subtrace-render: ray tracing of subtrace tessellations (and of plain triangle meshes):
+//! cameras that drive adaptive refinement, a BVH with a watertight triangle test, smooth
+//! shading with shadows and mirrors, film layers, PNG and EXR.
+//!
+//! Data flows [`World`] (meshes, materials, lights) → [`Scene`] (with its [`Bvh`]) →
+//! [`Scene::render`] with a [`Camera`] → [`Film`] → PNG per [`Layer`] or one EXR.
 //!
 //! # The map
 //!
@@ -9,6 +11,10 @@
 //! |---|---|
 //! | [`triangle`] | the watertight ray/triangle test (Woop, Benthin, Wald 2013) |
 //! | [`bvh`] | [`Bvh`]: closest-hit and any-hit queries over a triangle list |
+//! | [`camera`] | [`Camera`]: pinhole and orthographic, pixel samples, the [`subtrace_subdiv::View`] it is |
+//! | [`world`] | [`World`], [`RenderMesh`], [`Material`], [`Light`] |
+//! | [`renderer`] | [`Scene`]: shading, shadows, reflection, parallel tiles, progress |
+//! | [`film`] | [`Film`] and its [`Layer`]s; PNG and EXR output |
 //!
 //! # Example
 //!
@@ -24,6 +30,14 @@
 #![warn(missing_docs)]
 
 pub mod bvh;
+pub mod camera;
+pub mod film;
+pub mod renderer;
 pub mod triangle;
+pub mod world;
 
 pub use bvh::{Bvh, Hit};
+pub use camera::{Camera, CameraError, Projection};
+pub use film::{Film, Layer};
+pub use renderer::Scene;
+pub use world::{Light, Material, RenderMesh, World};

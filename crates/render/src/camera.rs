@@ -1,0 +1,360 @@
+//! Cameras: pinhole and orthographic, their pixel samples, and their side of adaptive
+//! refinement: the camera is a [`View`] whose rays are the frame's sample rays.
+
+use glam::DVec3;
+use subtrace_subdiv::bounds::BoundingVolume;
+use subtrace_subdiv::{RaySet, View};
+
+/// How the camera projects.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Projection {
+    /// A pinhole with this vertical field of view, in degrees (0 < fov < 180).
+    Pinhole {
+        /// Vertical field of view in degrees.
+        fov_y_deg: f64,
+    },
+    /// Parallel rays; the image spans this height in scene units.
+    Orthographic {
+        /// The height of the view in scene units.
+        height: f64,
+    },
+}
+
+/// Why a camera cannot be made.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum CameraError {
+    /// Zero width or height.
+    #[error("the image must be at least 1×1 pixels, got {0}×{1}")]
+    EmptyImage(u32, u32),
+    /// A field of view outside `(0, 180)` degrees, or a non-positive orthographic height.
+    #[error(
+        "the field of view must be between 0 and 180 degrees (or the orthographic height positive), got {0}"
+    )]
+    BadFieldOfView(f64),
+    /// The eye is at the target, or `up` is parallel to the view direction.
+    #[error(
+        "the eye must differ from the target and `up` must not be parallel to the view direction"
+    )]
+    BadFrame,
+    /// Zero samples per pixel.
+    #[error("samples per pixel must be at least 1")]
+    NoSamples,
+}
+
+/// A camera with `n × n` stratified samples per pixel (one at the centre for `n = 1`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Camera {
+    /// The eye.
+    pub eye: DVec3,
+    forward: DVec3,
+    right: DVec3,
+    up: DVec3,
+    /// Image width in pixels.
+    pub width: u32,
+    /// Image height in pixels.
+    pub height: u32,
+    /// The projection.
+    pub projection: Projection,
+    /// Samples per pixel along each axis (`n × n` per pixel).
+    pub samples: u32,
+    /// The seed of the sample jitter.
+    pub seed: u64,
+    /// `ε_d` = the angle of one pixel × `tolerance`.
+    pub tolerance: f64,
+    /// Distance from the eye to the target (orthographic `ε_d` is measured there).
+    focus: f64,
+}
+
+impl Camera {
+    /// A camera at `eye` looking at `target`, `up` roughly up.
+    ///
+    /// # Errors
+    ///
+    /// A [`CameraError`] for an empty image, a bad field of view or a degenerate frame.
+    pub fn new(
+        eye: DVec3,
+        target: DVec3,
+        up: DVec3,
+        projection: Projection,
+        width: u32,
+        height: u32,
+    ) -> Result<Self, CameraError> {
+        if width == 0 || height == 0 {
+            return Err(CameraError::EmptyImage(width, height));
+        }
+        match projection {
+            Projection::Pinhole { fov_y_deg } if !(fov_y_deg > 0.0 && fov_y_deg < 180.0) => {
+                return Err(CameraError::BadFieldOfView(fov_y_deg));
+            }
+            Projection::Orthographic { height } if !(height > 0.0 && height.is_finite()) => {
+                return Err(CameraError::BadFieldOfView(height));
+            }
+            _ => {}
+        }
+        let to = target - eye;
+        let forward = to.try_normalize().ok_or(CameraError::BadFrame)?;
+        let right = forward
+            .cross(up)
+            .try_normalize()
+            .ok_or(CameraError::BadFrame)?;
+        let up = right.cross(forward);
+        Ok(Self {
+            eye,
+            forward,
+            right,
+            up,
+            width,
+            height,
+            projection,
+            samples: 1,
+            seed: 0,
+            tolerance: 1.0,
+            focus: to.length(),
+        })
+    }
+
+    /// Half the view's height at unit distance (pinhole) or in scene units (orthographic).
+    fn half_height(&self) -> f64 {
+        match self.projection {
+            Projection::Pinhole { fov_y_deg } => (fov_y_deg.to_radians() / 2.0).tan(),
+            Projection::Orthographic { height } => height / 2.0,
+        }
+    }
+
+    /// Screen coordinates in `[-1, 1]` (x scaled by the aspect) of continuous pixel `(x, y)`.
+    fn screen(&self, x: f64, y: f64) -> (f64, f64) {
+        let (w, h) = (f64::from(self.width), f64::from(self.height));
+        ((2.0 * x / w - 1.0) * w / h, 1.0 - 2.0 * y / h)
+    }
+
+    /// The ray through continuous pixel coordinates `(x, y)` (`y` down): origin and unit
+    /// direction.
+    pub fn ray(&self, x: f64, y: f64) -> (DVec3, DVec3) {
+        let (sx, sy) = self.screen(x, y);
+        let s = self.half_height();
+        match self.projection {
+            Projection::Pinhole { .. } => (
+                self.eye,
+                (self.forward + s * sx * self.right + s * sy * self.up).normalize(),
+            ),
+            Projection::Orthographic { .. } => (
+                self.eye + s * sx * self.right + s * sy * self.up,
+                self.forward,
+            ),
+        }
+    }
+
+    /// The continuous pixel coordinates of `p`, if it is in front of the camera.
+    pub fn project(&self, p: DVec3) -> Option<(f64, f64)> {
+        let d = p - self.eye;
+        let z = d.dot(self.forward);
+        if z <= 0.0 {
+            return None;
+        }
+        let s = self.half_height();
+        let (sx, sy) = match self.projection {
+            Projection::Pinhole { .. } => (d.dot(self.right) / (z * s), d.dot(self.up) / (z * s)),
+            Projection::Orthographic { .. } => (d.dot(self.right) / s, d.dot(self.up) / s),
+        };
+        let (w, h) = (f64::from(self.width), f64::from(self.height));
+        Some(((sx * h / w + 1.0) * w / 2.0, (1.0 - sy) * h / 2.0))
+    }
+
+    /// The offsets in `[0, 1)²` of pixel `(px, py)`'s samples: its centre for one sample,
+    /// otherwise one jittered point per stratum of an `n × n` grid, from a hash of the pixel
+    /// and the seed (so the image does not depend on the order or the thread count).
+    pub fn sample_offsets(&self, px: u32, py: u32) -> impl Iterator<Item = (f64, f64)> + '_ {
+        let n = self.samples.max(1);
+        (0..n * n).map(move |k| {
+            if n == 1 {
+                return (0.5, 0.5);
+            }
+            let (i, j) = (k % n, k / n);
+            let h = hash(self.seed ^ (u64::from(px) << 40) ^ (u64::from(py) << 20) ^ u64::from(k));
+            let (jx, jy) = (
+                (h >> 11) as f64 / (1u64 << 53) as f64,
+                (hash(h) >> 11) as f64 / (1u64 << 53) as f64,
+            );
+            (
+                (f64::from(i) + jx) / f64::from(n),
+                (f64::from(j) + jy) / f64::from(n),
+            )
+        })
+    }
+}
+
+fn hash(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// The sample rays of a rectangle of pixels `[x0, x1) × [y0, y1)`.
+#[derive(Clone, Copy, Debug)]
+pub struct SampleRect<'a> {
+    camera: &'a Camera,
+    /// Left column.
+    pub x0: u32,
+    /// Top row.
+    pub y0: u32,
+    /// One past the right column.
+    pub x1: u32,
+    /// One past the bottom row.
+    pub y1: u32,
+}
+
+/// Rectangles of at most this many pixels are tested sample by sample; larger ones are kept
+/// whole (conservative: their children are tested exactly once small).
+const EXACT_TEST_MAX_PIXELS: u32 = 256;
+
+impl RaySet for SampleRect<'_> {
+    fn restrict(&self, volume: &BoundingVolume) -> Option<Self> {
+        let cam = self.camera;
+        let corners = volume.corners();
+        let depth = |c: &DVec3| (*c - cam.eye).dot(cam.forward);
+        if corners.iter().all(|c| depth(c) <= 0.0) {
+            return None; // wholly behind the camera plane: no ray goes there
+        }
+        let mut rect = *self;
+        if corners.iter().all(|c| depth(c) > 0.0) {
+            let (mut lx, mut ly, mut hx, mut hy) = (
+                f64::INFINITY,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                f64::NEG_INFINITY,
+            );
+            for c in &corners {
+                let Some((x, y)) = cam.project(*c) else {
+                    return Some(*self);
+                };
+                (lx, ly, hx, hy) = (lx.min(x), ly.min(y), hx.max(x), hy.max(y));
+            }
+            // Any sample of pixel i lies in [i, i + 1).
+            let clamp = |t: f64, lo: u32, hi: u32| t.clamp(f64::from(lo), f64::from(hi)) as u32;
+            rect.x0 = clamp(lx.floor(), self.x0, self.x1);
+            rect.x1 = clamp(hx.floor() + 1.0, self.x0, self.x1);
+            rect.y0 = clamp(ly.floor(), self.y0, self.y1);
+            rect.y1 = clamp(hy.floor() + 1.0, self.y0, self.y1);
+            if rect.x0 >= rect.x1 || rect.y0 >= rect.y1 {
+                return None;
+            }
+        }
+        if (rect.x1 - rect.x0) * (rect.y1 - rect.y0) > EXACT_TEST_MAX_PIXELS {
+            return Some(rect);
+        }
+        let any = (rect.y0..rect.y1).any(|y| {
+            (rect.x0..rect.x1).any(|x| {
+                cam.sample_offsets(x, y).any(|(dx, dy)| {
+                    let (o, d) = cam.ray(f64::from(x) + dx, f64::from(y) + dy);
+                    volume.ray_interval(o, d, f64::INFINITY).is_some()
+                })
+            })
+        });
+        any.then_some(rect)
+    }
+}
+
+impl<'a> View for &'a Camera {
+    type Rays = SampleRect<'a>;
+    fn eye(&self) -> DVec3 {
+        self.eye
+    }
+    fn angular_resolution(&self) -> f64 {
+        let pixel = match self.projection {
+            Projection::Pinhole { .. } => 2.0 * self.half_height().atan() / f64::from(self.height),
+            // One pixel's height seen from the eye at the target's distance.
+            Projection::Orthographic { height } => {
+                height / f64::from(self.height) / self.focus.max(1e-300)
+            }
+        };
+        pixel * self.tolerance
+    }
+    fn rays(&self) -> SampleRect<'a> {
+        SampleRect {
+            camera: self,
+            x0: 0,
+            y0: 0,
+            x1: self.width,
+            y1: self.height,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn projection_round_trips_for_both_cameras() {
+        for projection in [
+            Projection::Pinhole { fov_y_deg: 45.0 },
+            Projection::Orthographic { height: 3.0 },
+        ] {
+            let c = Camera::new(
+                DVec3::new(1.0, 2.0, 8.0),
+                DVec3::ZERO,
+                DVec3::Y,
+                projection,
+                80,
+                60,
+            )
+            .unwrap();
+            for (x, y) in [(0.5, 0.5), (40.0, 30.0), (79.25, 3.75)] {
+                let (o, d) = c.ray(x, y);
+                let (px, py) = c.project(o + 5.0 * d).unwrap();
+                assert!(
+                    (px - x).abs() < 1e-9 && (py - y).abs() < 1e-9,
+                    "{projection:?}"
+                );
+            }
+            // The centre ray goes to the target.
+            let (o, d) = c.ray(40.0, 30.0);
+            assert!((o + d * (DVec3::ZERO - o).dot(d) - DVec3::ZERO).length() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn bad_cameras_are_errors() {
+        let p = Projection::Pinhole { fov_y_deg: 45.0 };
+        assert_eq!(
+            Camera::new(DVec3::Z, DVec3::ZERO, DVec3::Y, p, 0, 10),
+            Err(CameraError::EmptyImage(0, 10))
+        );
+        assert!(
+            Camera::new(
+                DVec3::Z,
+                DVec3::ZERO,
+                DVec3::Y,
+                Projection::Pinhole { fov_y_deg: 180.0 },
+                1,
+                1
+            )
+            .is_err()
+        );
+        assert!(Camera::new(DVec3::Z, DVec3::ZERO, DVec3::Z, p, 1, 1).is_err());
+        assert!(Camera::new(DVec3::Z, DVec3::Z, DVec3::Y, p, 1, 1).is_err());
+    }
+
+    #[test]
+    fn stratified_samples_cover_each_stratum_once_and_repeat_by_seed() {
+        let mut c = Camera::new(
+            DVec3::Z,
+            DVec3::ZERO,
+            DVec3::Y,
+            Projection::Pinhole { fov_y_deg: 45.0 },
+            4,
+            4,
+        )
+        .unwrap();
+        assert_eq!(c.sample_offsets(1, 1).collect::<Vec<_>>(), vec![(0.5, 0.5)]);
+        c.samples = 3;
+        let s: Vec<(f64, f64)> = c.sample_offsets(2, 3).collect();
+        assert_eq!(s.len(), 9);
+        for (k, (x, y)) in s.iter().enumerate() {
+            assert_eq!(((x * 3.0) as usize, (y * 3.0) as usize), (k % 3, k / 3));
+        }
+        assert_eq!(s, c.sample_offsets(2, 3).collect::<Vec<_>>());
+        assert_ne!(s, c.sample_offsets(3, 2).collect::<Vec<_>>());
+    }
+}
