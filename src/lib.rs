@@ -8,6 +8,8 @@
 //! | [`cli`] | the `subtrace` command line (clap), one file per subcommand |
 //! | [`mesh_input`] | reading a mesh file and building its half-edge mesh, with the report |
 //! | [`exit`] | exit codes and the error type that carries one |
+//! | [`scene`] | the scene file (TOML): types, defaults, validation, errors with file:line:column |
+//! | [`job`] | one render job: load, build, subdivide for the camera, trace, statistics |
 //! | [`output`] | safe output files: never an input, no surprise overwrite, atomic rename |
 //! | [`memory`] | the memory budget and estimates that let a job refuse before it runs out |
 //!
@@ -24,6 +26,8 @@
 
 pub mod cli;
 pub mod exit;
+pub mod job;
 pub mod memory;
 pub mod mesh_input;
 pub mod output;
+pub mod scene;

@@ -1,6 +1,7 @@
 //! The `subtrace` command line: arguments (clap) and dispatch to one file per subcommand.
 
 pub mod info;
+pub mod render;
 pub mod subdivide;
 
 use clap::{Parser, Subcommand};
@@ -22,6 +23,9 @@ pub enum Command {
     /// Describe a mesh: counts, boundary loops, components, genus, valences, bounding box,
     /// and what was repaired while building its half-edge mesh.
     Info(info::InfoArgs),
+    /// Render a scene (TOML) to PNG or EXR: subdivision for the camera, ray tracing, layers,
+    /// statistics.
+    Render(render::RenderArgs),
     /// Subdivide a mesh uniformly with Loop or the modified butterfly and write it.
     Subdivide(subdivide::SubdivideArgs),
 }
@@ -34,6 +38,7 @@ pub enum Command {
 pub fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
         Command::Info(args) => info::run(&args),
+        Command::Render(args) => render::run(&args),
         Command::Subdivide(args) => subdivide::run(&args),
     }
 }

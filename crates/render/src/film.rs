@@ -219,6 +219,14 @@ impl Film {
                 rgb[i..i + 3].fill(c);
             }
         };
+        // A black panel behind the legend, for contrast with any image.
+        let rows = (usize::from(max_level) + 1) * (cell + scale) + scale;
+        let panel_w = 3 * scale + cell + 4 * scale * max_level.to_string().len();
+        for y in h.saturating_sub(rows)..h {
+            for x in 0..panel_w.min(w) {
+                put(x, y, 0);
+            }
+        }
         for level in 0..=max_level {
             let y0 = h.saturating_sub(
                 (usize::from(max_level) + 1 - usize::from(level)) * (cell + scale) + scale,

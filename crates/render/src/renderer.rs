@@ -132,10 +132,7 @@ impl Scene {
             .min(w.materials.len() - 1)];
         let n = hit.normal;
         let view = -dir;
-        let mut out = [0.0f32; 3];
-        for k in 0..3 {
-            out[k] = mat.diffuse[k] * w.ambient[k];
-        }
+        let mut out: Rgb = std::array::from_fn(|k| mat.diffuse[k] * w.ambient[k]);
         for light in &w.lights {
             let (to_light, dist, irradiance) = match light {
                 Light::Directional {
@@ -166,19 +163,18 @@ impl Scene {
             let half = (to_light + view).normalize_or_zero();
             let spec = n.dot(half).max(0.0).powf(mat.shininess) * (mat.shininess + 8.0)
                 / (8.0 * std::f32::consts::PI);
-            for k in 0..3 {
-                out[k] += irradiance[k]
-                    * cos
-                    * (mat.diffuse[k] / std::f32::consts::PI + mat.specular[k] * spec);
-            }
+            out = std::array::from_fn(|k| {
+                out[k]
+                    + irradiance[k]
+                        * cos
+                        * (mat.diffuse[k] / std::f32::consts::PI + mat.specular[k] * spec)
+            });
         }
         if mat.mirror > 0.0 && depth < w.max_depth {
             let r = dir - 2.0 * dir.dot(n) * n;
             let o = offset_point(hit.position, hit.geometric_normal);
             let c = self.radiance(o, r, depth + 1);
-            for k in 0..3 {
-                out[k] = (1.0 - mat.mirror) * out[k] + mat.mirror * c[k];
-            }
+            out = std::array::from_fn(|k| (1.0 - mat.mirror) * out[k] + mat.mirror * c[k]);
         }
         out
     }
@@ -251,9 +247,7 @@ impl Scene {
                     self.shade(&hit, d, 0)
                 }
             };
-            for c in 0..3 {
-                v.beauty[c] += color[c];
-            }
+            v.beauty = std::array::from_fn(|c| v.beauty[c] + color[c]);
             count += 1.0;
         }
         v.beauty = v.beauty.map(|c| c / count);
