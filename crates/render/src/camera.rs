@@ -3,6 +3,7 @@
 
 use glam::DVec3;
 use subtrace_subdiv::bounds::BoundingVolume;
+use subtrace_subdiv::view::{Rect, restrict_rect};
 use subtrace_subdiv::{RaySet, View};
 
 /// How the camera projects.
@@ -204,54 +205,37 @@ pub struct SampleRect<'a> {
     pub y1: u32,
 }
 
-/// Rectangles of at most this many pixels are tested sample by sample; larger ones are kept
-/// whole (conservative: their children are tested exactly once small).
-const EXACT_TEST_MAX_PIXELS: u32 = 256;
-
 impl RaySet for SampleRect<'_> {
     fn restrict(&self, volume: &BoundingVolume) -> Option<Self> {
         let cam = self.camera;
-        let corners = volume.corners();
-        let depth = |c: &DVec3| (*c - cam.eye).dot(cam.forward);
-        if corners.iter().all(|c| depth(c) <= 0.0) {
-            return None; // wholly behind the camera plane: no ray goes there
-        }
-        let mut rect = *self;
-        if corners.iter().all(|c| depth(c) > 0.0) {
-            let (mut lx, mut ly, mut hx, mut hy) = (
-                f64::INFINITY,
-                f64::INFINITY,
-                f64::NEG_INFINITY,
-                f64::NEG_INFINITY,
-            );
-            for c in &corners {
-                let Some((x, y)) = cam.project(*c) else {
-                    return Some(*self);
-                };
-                (lx, ly, hx, hy) = (lx.min(x), ly.min(y), hx.max(x), hy.max(y));
-            }
-            // Any sample of pixel i lies in [i, i + 1).
-            let clamp = |t: f64, lo: u32, hi: u32| t.clamp(f64::from(lo), f64::from(hi)) as u32;
-            rect.x0 = clamp(lx.floor(), self.x0, self.x1);
-            rect.x1 = clamp(hx.floor() + 1.0, self.x0, self.x1);
-            rect.y0 = clamp(ly.floor(), self.y0, self.y1);
-            rect.y1 = clamp(hy.floor() + 1.0, self.y0, self.y1);
-            if rect.x0 >= rect.x1 || rect.y0 >= rect.y1 {
-                return None;
-            }
-        }
-        if (rect.x1 - rect.x0) * (rect.y1 - rect.y0) > EXACT_TEST_MAX_PIXELS {
-            return Some(rect);
-        }
-        let any = (rect.y0..rect.y1).any(|y| {
-            (rect.x0..rect.x1).any(|x| {
+        let rect = Rect {
+            x0: self.x0,
+            y0: self.y0,
+            x1: self.x1,
+            y1: self.y1,
+        };
+        // Samples lie anywhere in their pixel, so not only centres.
+        let r = restrict_rect(
+            rect,
+            volume,
+            cam.eye,
+            cam.forward,
+            false,
+            |p| cam.project(p),
+            |x, y| {
                 cam.sample_offsets(x, y).any(|(dx, dy)| {
                     let (o, d) = cam.ray(f64::from(x) + dx, f64::from(y) + dy);
                     volume.ray_interval(o, d, f64::INFINITY).is_some()
                 })
-            })
-        });
-        any.then_some(rect)
+            },
+        )?;
+        Some(SampleRect {
+            camera: cam,
+            x0: r.x0,
+            y0: r.y0,
+            x1: r.x1,
+            y1: r.y1,
+        })
     }
 }
 

@@ -12,70 +12,29 @@ pub trait Attribute: Copy + Send + Sync {
     fn add_scaled(self, other: Self, w: f64) -> Self;
 }
 
-impl Attribute for f64 {
-    #[inline]
-    fn zero() -> Self {
-        0.0
-    }
-    #[inline]
-    fn add_scaled(self, other: Self, w: f64) -> Self {
-        self + w * other
-    }
+/// `Attribute` for a type with `+` and `* scalar`, the weight cast to the scalar type.
+macro_rules! attribute_by_ops {
+    ($($t:ty => $zero:expr, $scalar:ty);* $(;)?) => {$(
+        impl Attribute for $t {
+            #[inline]
+            fn zero() -> Self {
+                $zero
+            }
+            #[inline]
+            fn add_scaled(self, other: Self, w: f64) -> Self {
+                self + other * (w as $scalar)
+            }
+        }
+    )*};
 }
 
-impl Attribute for f32 {
-    #[inline]
-    fn zero() -> Self {
-        0.0
-    }
-    #[inline]
-    fn add_scaled(self, other: Self, w: f64) -> Self {
-        self + w as f32 * other
-    }
-}
-
-impl Attribute for DVec3 {
-    #[inline]
-    fn zero() -> Self {
-        DVec3::ZERO
-    }
-    #[inline]
-    fn add_scaled(self, other: Self, w: f64) -> Self {
-        self + w * other
-    }
-}
-
-impl Attribute for Vec3 {
-    #[inline]
-    fn zero() -> Self {
-        Vec3::ZERO
-    }
-    #[inline]
-    fn add_scaled(self, other: Self, w: f64) -> Self {
-        self + w as f32 * other
-    }
-}
-
-impl Attribute for DVec2 {
-    #[inline]
-    fn zero() -> Self {
-        DVec2::ZERO
-    }
-    #[inline]
-    fn add_scaled(self, other: Self, w: f64) -> Self {
-        self + w * other
-    }
-}
-
-impl Attribute for Vec2 {
-    #[inline]
-    fn zero() -> Self {
-        Vec2::ZERO
-    }
-    #[inline]
-    fn add_scaled(self, other: Self, w: f64) -> Self {
-        self + w as f32 * other
-    }
+attribute_by_ops! {
+    f64 => 0.0, f64;
+    f32 => 0.0, f32;
+    DVec3 => DVec3::ZERO, f64;
+    Vec3 => Vec3::ZERO, f32;
+    DVec2 => DVec2::ZERO, f64;
+    Vec2 => Vec2::ZERO, f32;
 }
 
 impl<const N: usize> Attribute for [f32; N] {

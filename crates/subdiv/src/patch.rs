@@ -75,24 +75,6 @@ fn rotated(ring: &[u32], start: usize) -> Vec<u32> {
         .collect()
 }
 
-/// For a crease edge from `fan`'s centre to `other`: the centre's other crease neighbour,
-/// if the crease continues through it.
-fn crease_continuation(fan: &Fan, nb: &VertexNeighbourhood, other: u32) -> Option<u32> {
-    match nb.kind {
-        VertexKind::Crease { a, b } => {
-            let (ra, rb) = (fan.ring[a], fan.ring[b]);
-            if ra == other {
-                Some(rb)
-            } else if rb == other {
-                Some(ra)
-            } else {
-                None
-            }
-        }
-        _ => None,
-    }
-}
-
 /// The edge point (position one level finer) of edge `j` of triangle `tri`, whose corner
 /// fans are in `patch`.
 ///
@@ -113,8 +95,8 @@ pub fn edge_point(h: &Hierarchy, tri: &Tri, patch: &Patch, j: usize) -> DVec3 {
             let (pa, pb) = (h.pos(a), h.pos(b));
             if tri.is_crease(j) {
                 let (oa, ob) = (
-                    crease_continuation(fa, &nba, b),
-                    crease_continuation(fb, &nbb, a),
+                    nba.kind.other_crease_neighbour(&fa.ring, b),
+                    nbb.kind.other_crease_neighbour(&fb.ring, a),
                 );
                 let mask = butterfly_scheme::edge_point(&ButterflyEdge::Crease {
                     a_continues: oa.is_some(),

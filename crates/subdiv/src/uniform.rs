@@ -425,24 +425,6 @@ fn loop_odd<A: Attribute>(parent: &Level, values: &[A], out: &mut Vec<A>) {
     }
 }
 
-/// For a crease edge from `v` to `other`: `v`'s other crease neighbour, if the crease
-/// continues through `v`.
-fn crease_continuation(nb: &VertexNeighbourhood, star: &Star, other: VertexId) -> Option<VertexId> {
-    match nb.kind {
-        VertexKind::Crease { a, b } => {
-            let (ra, rb) = (star.ring[a], star.ring[b]);
-            if ra == other {
-                Some(rb)
-            } else if rb == other {
-                Some(ra)
-            } else {
-                None
-            }
-        }
-        _ => None,
-    }
-}
-
 fn butterfly_odd<A: Attribute>(parent: &Level, values: &[A], out: &mut Vec<A>) {
     let mesh = &parent.mesh;
     let mut star = Star::default();
@@ -467,9 +449,9 @@ fn butterfly_odd<A: Attribute>(parent: &Level, values: &[A], out: &mut Vec<A>) {
         let is_crease = parent.creases.is_crease(mesh, e);
         let (edge, outer) = if is_crease {
             star.gather(mesh, &parent.creases, va);
-            let oa = crease_continuation(&nbs[va.idx()], &star, vb);
+            let oa = nbs[va.idx()].kind.other_crease_neighbour(&star.ring, vb);
             star.gather(mesh, &parent.creases, vb);
-            let ob = crease_continuation(&nbs[vb.idx()], &star, va);
+            let ob = nbs[vb.idx()].kind.other_crease_neighbour(&star.ring, va);
             (
                 ButterflyEdge::Crease {
                     a_continues: oa.is_some(),

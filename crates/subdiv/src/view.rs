@@ -163,56 +163,110 @@ impl PixelRect<'_> {
     }
 }
 
-/// Rectangles of at most this many rays are tested ray by ray; larger ones are kept whole
+/// Rectangles of at most this many pixels are tested ray by ray; larger ones are kept whole
 /// (a conservative answer: the volume is large on screen, and its children are tested
 /// exactly once they are small).
-const EXACT_TEST_MAX_RAYS: usize = 256;
+pub const EXACT_TEST_MAX_PIXELS: u32 = 256;
+
+/// A rectangle of pixels `[x0, x1) × [y0, y1)`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Rect {
+    /// Left column.
+    pub x0: u32,
+    /// Top row.
+    pub y0: u32,
+    /// One past the right column.
+    pub x1: u32,
+    /// One past the bottom row.
+    pub y1: u32,
+}
+
+/// The part of `rect` whose rays can hit `volume`, for a camera looking along `forward`
+/// from `eye` that projects points to continuous pixel coordinates with `project`. With
+/// `centres`, a pixel's rays pass through its centre (`i + 0.5`); otherwise anywhere in
+/// `[i, i + 1)`. `None` if no ray hits: the volume is behind the camera plane, projects
+/// outside, or (for small rectangles) `hits(x, y)` is false for every pixel.
+pub fn restrict_rect(
+    rect: Rect,
+    volume: &BoundingVolume,
+    eye: DVec3,
+    forward: DVec3,
+    centres: bool,
+    project: impl Fn(DVec3) -> Option<(f64, f64)>,
+    hits: impl Fn(u32, u32) -> bool,
+) -> Option<Rect> {
+    let corners = volume.corners();
+    let depth = |c: &DVec3| (*c - eye).dot(forward);
+    if corners.iter().all(|c| depth(c) <= 0.0) {
+        return None; // every ray leaves the eye forwards
+    }
+    let mut r = rect;
+    if corners.iter().all(|c| depth(c) > 0.0) {
+        let (mut lx, mut ly, mut hx, mut hy) = (
+            f64::INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NEG_INFINITY,
+        );
+        for c in &corners {
+            let Some((x, y)) = project(*c) else {
+                return Some(rect); // at the eye plane: keep the whole rectangle
+            };
+            (lx, ly, hx, hy) = (lx.min(x), ly.min(y), hx.max(x), hy.max(y));
+        }
+        let shift = if centres { 0.5 } else { 0.0 };
+        let clamp = |t: f64, lo: u32, hi: u32| t.clamp(f64::from(lo), f64::from(hi)) as u32;
+        let first = |t: f64| {
+            if centres {
+                (t - shift).ceil()
+            } else {
+                t.floor()
+            }
+        };
+        r.x0 = clamp(first(lx), rect.x0, rect.x1);
+        r.x1 = clamp((hx - shift).floor() + 1.0, rect.x0, rect.x1);
+        r.y0 = clamp(first(ly), rect.y0, rect.y1);
+        r.y1 = clamp((hy - shift).floor() + 1.0, rect.y0, rect.y1);
+        if r.x0 >= r.x1 || r.y0 >= r.y1 {
+            return None;
+        }
+    }
+    if (r.x1 - r.x0) * (r.y1 - r.y0) > EXACT_TEST_MAX_PIXELS {
+        return Some(r);
+    }
+    (r.y0..r.y1)
+        .any(|y| (r.x0..r.x1).any(|x| hits(x, y)))
+        .then_some(r)
+}
 
 impl RaySet for PixelRect<'_> {
     fn restrict(&self, volume: &BoundingVolume) -> Option<Self> {
         let v = self.view;
-        let corners = volume.corners();
-        let depth = |c: &DVec3| (*c - v.eye).dot(v.forward);
-        // Every ray leaves the eye forwards: a volume wholly behind the eye is never hit.
-        if corners.iter().all(|c| depth(c) <= 0.0) {
-            return None;
-        }
-        let mut rect = *self;
-        if corners.iter().all(|c| depth(c) > 0.0) {
-            // The pixels whose centres the box's projection can cover.
-            let (mut lx, mut ly, mut hx, mut hy) = (
-                f64::INFINITY,
-                f64::INFINITY,
-                f64::NEG_INFINITY,
-                f64::NEG_INFINITY,
-            );
-            for c in &corners {
-                let Some((x, y)) = v.project(*c) else {
-                    return Some(*self); // at the eye plane: keep the whole rectangle
-                };
-                (lx, ly, hx, hy) = (lx.min(x), ly.min(y), hx.max(x), hy.max(y));
-            }
-            // Pixel i's centre is at i + 0.5.
-            let clamp = |t: f64, lo: u32, hi: u32| t.clamp(f64::from(lo), f64::from(hi)) as u32;
-            rect.x0 = clamp((lx - 0.5).ceil(), self.x0, self.x1);
-            rect.x1 = clamp((hx - 0.5).floor() + 1.0, self.x0, self.x1);
-            rect.y0 = clamp((ly - 0.5).ceil(), self.y0, self.y1);
-            rect.y1 = clamp((hy - 0.5).floor() + 1.0, self.y0, self.y1);
-            if rect.is_empty() {
-                return None;
-            }
-        }
-        if rect.len() > EXACT_TEST_MAX_RAYS {
-            return Some(rect);
-        }
-        // Exact: does any ray of the rectangle hit the volume?
-        let any = (rect.y0..rect.y1).any(|y| {
-            (rect.x0..rect.x1).any(|x| {
+        let rect = Rect {
+            x0: self.x0,
+            y0: self.y0,
+            x1: self.x1,
+            y1: self.y1,
+        };
+        let r = restrict_rect(
+            rect,
+            volume,
+            v.eye,
+            v.forward,
+            true,
+            |p| v.project(p),
+            |x, y| {
                 let d = v.direction(f64::from(x) + 0.5, f64::from(y) + 0.5);
                 volume.ray_interval(v.eye, d, f64::INFINITY).is_some()
-            })
-        });
-        any.then_some(rect)
+            },
+        )?;
+        Some(PixelRect {
+            view: v,
+            x0: r.x0,
+            y0: r.y0,
+            x1: r.x1,
+            y1: r.y1,
+        })
     }
 }
 

@@ -59,6 +59,19 @@ pub enum VertexKind {
     Corner,
 }
 
+impl VertexKind {
+    /// For a crease vertex whose ring is `ring`: the crease neighbour other than `other`, if
+    /// `other` is one of its two crease neighbours (the crease curve continues through the
+    /// vertex). `None` for smooth vertices and corners.
+    pub fn other_crease_neighbour<T: Copy + PartialEq>(self, ring: &[T], other: T) -> Option<T> {
+        match self {
+            VertexKind::Crease { a, b } if ring[a] == other => Some(ring[b]),
+            VertexKind::Crease { a, b } if ring[b] == other => Some(ring[a]),
+            _ => None,
+        }
+    }
+}
+
 /// What a vertex mask needs to know of a vertex.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct VertexNeighbourhood {
