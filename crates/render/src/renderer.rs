@@ -14,6 +14,10 @@ use crate::film::{Film, PixelValues};
 use crate::world::{Light, Rgb, World};
 
 /// A world with its BVH.
+///
+/// Tracing happens in a *local frame*: the world moved to the centre of its bounding box
+/// and scaled to unit size, so that f32 intersection keeps its precision for scenes from
+/// 1e-20 to 1e20 units. Camera rays come in, and depths go out, in world units.
 #[derive(Debug)]
 pub struct Scene {
     /// The world.
@@ -21,6 +25,11 @@ pub struct Scene {
     bvh: Bvh,
     /// For every triangle of the BVH: (mesh, triangle within the mesh).
     owner: Vec<(u32, u32)>,
+    /// Every mesh's positions in the local frame.
+    local: Vec<Vec<Vec3>>,
+    /// The local frame: `local = (world − centre) / scale`.
+    centre: glam::DVec3,
+    scale: f64,
 }
 
 /// A ray's closest surface hit.
@@ -62,28 +71,73 @@ pub fn offset_point(p: Vec3, n: Vec3) -> Vec3 {
 impl Scene {
     /// Builds the BVH over every mesh of `world`.
     pub fn new(world: World) -> Self {
+        let all = || {
+            world
+                .meshes
+                .iter()
+                .flat_map(|m| m.positions.iter().map(|p| p.as_dvec3()))
+        };
+        let (lo, hi) = all().fold(
+            (glam::DVec3::INFINITY, glam::DVec3::NEG_INFINITY),
+            |(lo, hi), p| (lo.min(p), hi.max(p)),
+        );
+        let (centre, scale) = if lo.cmple(hi).all() {
+            let extent = (hi - lo).max_element();
+            (
+                (lo + hi) / 2.0,
+                if extent > 0.0 && extent.is_finite() {
+                    extent
+                } else {
+                    1.0
+                },
+            )
+        } else {
+            (glam::DVec3::ZERO, 1.0)
+        };
+        let local: Vec<Vec<Vec3>> = world
+            .meshes
+            .iter()
+            .map(|m| {
+                m.positions
+                    .iter()
+                    .map(|p| ((p.as_dvec3() - centre) / scale).as_vec3())
+                    .collect()
+            })
+            .collect();
         let mut positions = Vec::new();
         let mut triangles = Vec::new();
         let mut owner = Vec::new();
         for (m, mesh) in world.meshes.iter().enumerate() {
             let base = positions.len() as u32;
-            positions.extend_from_slice(&mesh.positions);
+            positions.extend_from_slice(&local[m]);
             for (i, t) in mesh.triangles.iter().enumerate() {
                 triangles.push(t.map(|k| k + base));
                 owner.push((m as u32, i as u32));
             }
         }
         let bvh = Bvh::new(&positions, &triangles);
-        Self { world, bvh, owner }
+        Self {
+            world,
+            bvh,
+            owner,
+            local,
+            centre,
+            scale,
+        }
     }
 
-    /// The closest hit of `origin + t·dir`, `t` in `(t_min, t_max)`.
+    /// A world point in the local frame.
+    fn to_local(&self, p: glam::DVec3) -> Vec3 {
+        ((p - self.centre) / self.scale).as_vec3()
+    }
+
+    /// The closest hit of `origin + t·dir`, `t` in `(t_min, t_max)`, all in the local frame.
     pub fn intersect(&self, origin: Vec3, dir: Vec3, t_min: f32, t_max: f32) -> Option<SurfaceHit> {
         let hit = self.bvh.closest_hit(origin, dir, t_min, t_max)?;
         let (m, i) = self.owner[hit.triangle as usize];
         let mesh = &self.world.meshes[m as usize];
         let tri = mesh.triangles[i as usize];
-        let [a, b, c] = tri.map(|k| mesh.positions[k as usize]);
+        let [a, b, c] = tri.map(|k| self.local[m as usize][k as usize]);
         let (u, v) = (hit.at.u, hit.at.v);
         let bary = [1.0 - u - v, u, v];
         let mut ng = (b - a).cross(c - a).normalize_or_zero();
@@ -148,9 +202,15 @@ impl Scene {
                     color,
                     intensity,
                 } => {
-                    let d = position.as_vec3() - hit.position;
+                    let d = self.to_local(*position) - hit.position;
                     let r2 = d.length_squared().max(1e-12);
-                    (d / r2.sqrt(), r2.sqrt(), color.map(|c| c * intensity / r2))
+                    // The fall-off is with the squared distance in world units.
+                    let world_r2 = f64::from(r2) * self.scale * self.scale;
+                    (
+                        d / r2.sqrt(),
+                        r2.sqrt(),
+                        color.map(|c| (f64::from(c * intensity) / world_r2) as f32),
+                    )
                 }
             };
             let cos = n.dot(to_light);
@@ -224,13 +284,13 @@ impl Scene {
         let mut count = 0.0f32;
         for (k, (dx, dy)) in camera.sample_offsets(x, y).enumerate() {
             let (o, d) = camera.ray(f64::from(x) + dx, f64::from(y) + dy);
-            let (o, d) = (o.as_vec3(), d.as_vec3());
+            let (o, d) = (self.to_local(o), d.as_vec3());
             let color = match self.intersect(o, d, 0.0, f32::INFINITY) {
                 None => self.world.background,
                 Some(hit) => {
                     if k == 0 {
                         let mesh = &self.world.meshes[hit.mesh as usize];
-                        v.depth = hit.t;
+                        v.depth = (f64::from(hit.t) * self.scale) as f32;
                         v.normal = hit.normal.to_array();
                         v.level =
                             Some(mesh.levels.get(hit.triangle as usize).copied().unwrap_or(0));
