@@ -187,6 +187,9 @@ impl AdaptiveRefiner {
 
     /// Refines for one frame: passes of `T^{k+1} = F(Q(T^k))` until no leaf satisfies `P`
     /// or a budget stops it.
+    ///
+    /// Each leaf's `P` is evaluated once, in the pass after it is made; a second call with
+    /// another view therefore refines nothing more. Use one refiner per frame.
     pub fn refine<V: View>(&mut self, view: &V) -> RefineStats {
         let mut stats = RefineStats {
             base_triangles: self.hierarchy.base_count(),
