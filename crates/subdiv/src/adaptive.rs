@@ -224,7 +224,8 @@ impl AdaptiveRefiner {
             }
             let h = &self.hierarchy;
             let cull = self.options.cull_back_facing && self.closed;
-            let evaluated: Vec<(u32, Option<V::Rays>)> = big
+            // Only the leaves some ray reaches are kept.
+            let evaluated: Vec<(u32, V::Rays)> = big
                 .par_iter()
                 .map_init(Patch::default, |patch, &t| {
                     let tri = &h.tris[t as usize];
@@ -232,22 +233,22 @@ impl AdaptiveRefiner {
                         Some(root.clone())
                     } else {
                         rays.get(&tri.parent).cloned().flatten()
-                    };
+                    }?;
                     let volume = leaf_volume(h, t, patch);
                     if cull && faces_away(h, patch, &volume, eye) {
-                        return (t, None);
+                        return None;
                     }
-                    (t, parent_rays.and_then(|r| r.restrict(&volume)))
+                    parent_rays.restrict(&volume).map(|sub| (t, sub))
                 })
+                .flatten()
                 .collect();
+            drop(big);
             // Only the selected leaves' subsets are needed again (by their children); the
             // others are recomputed from the root if a leaf is split later.
             rays.clear();
             let mut selected = Vec::new();
             for (t, sub) in evaluated {
-                if sub.is_none() {
-                    continue;
-                }
+                let sub = Some(sub);
                 if self.hierarchy.tris[t as usize].level < self.options.max_level {
                     selected.push(t);
                     rays.insert(t, sub);
