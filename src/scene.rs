@@ -331,6 +331,17 @@ impl Scene {
     pub fn load(path: &Path, overrides: &[String]) -> anyhow::Result<Self> {
         let text = std::fs::read_to_string(path)
             .with_context(|| format!("{}: cannot read the scene", path.display()))?;
+        Self::from_text(path, &text, overrides)
+    }
+
+    /// As [`Scene::load`], from the file's text (`path` names it in messages and anchors
+    /// relative paths).
+    ///
+    /// # Errors
+    ///
+    /// As [`Scene::load`].
+    pub fn from_text(path: &Path, text: &str, overrides: &[String]) -> anyhow::Result<Self> {
+        let text = text.to_string();
         let mut config: SceneConfig =
             toml::from_str(&text).map_err(|e| anyhow!(describe(path, &text, &e)))?;
         if !overrides.is_empty() {

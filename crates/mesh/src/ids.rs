@@ -68,7 +68,8 @@ id_type!(
 );
 id_type!(
     /// An undirected edge. Edges are numbered in lexicographic order of
-    /// `(min(a, b), max(a, b))` of their end vertices.
+    /// `(min(a, b), max(a, b))` of their end vertices (ties, which a repaired non-manifold
+    /// input can leave, by half-edge).
     EdgeId,
     "e"
 );

@@ -80,7 +80,7 @@ impl HalfEdgeMesh {
     /// `twin(twin(h)) == h` with the twin in another face and its ends reversed, every used
     /// vertex has an outgoing half-edge that starts there and is the boundary one if the
     /// vertex is on the boundary, the faces around every vertex form one fan, and the edge
-    /// numbering covers every half-edge once per edge in strictly increasing `(min, max)`
+    /// numbering covers every half-edge once per edge in non-decreasing `(min, max)`
     /// order. (`next` cycles have length 3 by construction of the layout.)
     ///
     /// # Errors
@@ -212,8 +212,10 @@ impl HalfEdgeMesh {
             }
             let (a, b) = (self.corners[hu], self.corners[next_he(hu)]);
             let key = (a.min(b), a.max(b));
-            if last.is_some_and(|l| l >= key) {
-                return bad("edges are not in strictly increasing (min, max) order");
+            // Non-decreasing: two distinct edges may join the same two vertices (a face
+            // detached at a non-manifold edge whose fan closes round to the edge again).
+            if last.is_some_and(|l| l > key) {
+                return bad("edges are not in (min, max) order");
             }
             last = Some(key);
         }
