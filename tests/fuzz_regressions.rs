@@ -4,7 +4,9 @@
 use std::path::Path;
 
 fn each(dir: &str, mut f: impl FnMut(&Path, &[u8])) -> usize {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/fuzz").join(dir);
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/fuzz")
+        .join(dir);
     let mut n = 0;
     for e in std::fs::read_dir(&dir).unwrap() {
         let p = e.unwrap().path();
@@ -23,9 +25,15 @@ fn obj_inputs_read_and_build_without_panicking() {
         if let Ok(soup) = subtrace_mesh::io::parse_obj(data, p)
             && let Ok((mesh, _)) = soup.build(&Default::default())
         {
-            mesh.validate().unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+            mesh.validate()
+                .unwrap_or_else(|e| panic!("{}: {e}", p.display()));
             // And it subdivides.
-            let s = subtrace_subdiv::refine_uniform(&mesh, subtrace_subdiv::Scheme::Loop, 2, &Default::default());
+            let s = subtrace_subdiv::refine_uniform(
+                &mesh,
+                subtrace_subdiv::Scheme::Loop,
+                2,
+                &Default::default(),
+            );
             s.finest().mesh.validate().unwrap();
         }
     });
