@@ -363,17 +363,7 @@ impl Scene {
 
     /// `path:line` of the `n`-th (0-based) `key = ...` line, or `path` alone.
     pub fn locate(&self, key: &str, n: usize) -> String {
-        let line = self
-            .text
-            .lines()
-            .enumerate()
-            .filter(|(_, l)| {
-                let t = l.trim_start();
-                t.starts_with(key) && t[key.len()..].trim_start().starts_with('=')
-            })
-            .nth(n)
-            .map(|(i, _)| i + 1);
-        match line {
+        match key_line(&self.text, key, n) {
             Some(l) => format!("{}:{l}", self.path.display()),
             None => self.path.display().to_string(),
         }
@@ -414,14 +404,16 @@ fn line_col(text: &str, offset: usize) -> (usize, usize) {
     (line, col)
 }
 
-/// The line of the first occurrence of `key =` (for messages about values).
-fn line_of(text: &str, key: &str) -> Option<usize> {
+/// The 1-based line of the `n`-th (0-based) `key = ...` line of `text`.
+fn key_line(text: &str, key: &str, n: usize) -> Option<usize> {
     text.lines()
-        .position(|l| {
+        .enumerate()
+        .filter(|(_, l)| {
             let t = l.trim_start();
             t.starts_with(key) && t[key.len()..].trim_start().starts_with('=')
         })
-        .map(|i| i + 1)
+        .nth(n)
+        .map(|(i, _)| i + 1)
 }
 
 fn apply_override(table: &mut toml::Table, o: &str) -> anyhow::Result<()> {
@@ -445,7 +437,7 @@ fn apply_override(table: &mut toml::Table, o: &str) -> anyhow::Result<()> {
 }
 
 fn validate(c: &SceneConfig, path: &Path, text: &str) -> anyhow::Result<()> {
-    let at = |key: &str| match line_of(text, key) {
+    let at = |key: &str| match key_line(text, key, 0) {
         Some(l) => format!("{}:{l}", path.display()),
         None => path.display().to_string(),
     };

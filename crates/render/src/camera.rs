@@ -195,28 +195,16 @@ fn hash(mut z: u64) -> u64 {
 #[derive(Clone, Copy, Debug)]
 pub struct SampleRect<'a> {
     camera: &'a Camera,
-    /// Left column.
-    pub x0: u32,
-    /// Top row.
-    pub y0: u32,
-    /// One past the right column.
-    pub x1: u32,
-    /// One past the bottom row.
-    pub y1: u32,
+    /// The pixels.
+    pub rect: Rect,
 }
 
 impl RaySet for SampleRect<'_> {
     fn restrict(&self, volume: &BoundingVolume) -> Option<Self> {
         let cam = self.camera;
-        let rect = Rect {
-            x0: self.x0,
-            y0: self.y0,
-            x1: self.x1,
-            y1: self.y1,
-        };
         // Samples lie anywhere in their pixel, so not only centres.
-        let r = restrict_rect(
-            rect,
+        let rect = restrict_rect(
+            self.rect,
             volume,
             cam.eye,
             cam.forward,
@@ -229,13 +217,7 @@ impl RaySet for SampleRect<'_> {
                 })
             },
         )?;
-        Some(SampleRect {
-            camera: cam,
-            x0: r.x0,
-            y0: r.y0,
-            x1: r.x1,
-            y1: r.y1,
-        })
+        Some(SampleRect { camera: cam, rect })
     }
 }
 
@@ -257,10 +239,7 @@ impl<'a> View for &'a Camera {
     fn rays(&self) -> SampleRect<'a> {
         SampleRect {
             camera: self,
-            x0: 0,
-            y0: 0,
-            x1: self.width,
-            y1: self.height,
+            rect: Rect::full(self.width, self.height),
         }
     }
 }

@@ -476,19 +476,11 @@ impl Hierarchy {
                                 why: "an edge neighbour is more than one level coarser",
                             });
                         }
-                    } else if let Some((n, _)) = t.neighbour(j) {
-                        let nt = &self.tris[n as usize];
-                        if !nt.is_leaf() {
-                            let nc = nt.child as usize;
-                            if self.tris[nc..nc + 4].iter().any(|k| !k.is_leaf())
-                                && self.leaf_edge_touches_grandchildren(ti, j)
-                            {
-                                return Err(HierarchyError::ExistenceRule {
-                                    tri: ti,
-                                    why: "an edge neighbour is more than one level finer",
-                                });
-                            }
-                        }
+                    } else if self.leaf_edge_touches_grandchildren(ti, j) {
+                        return Err(HierarchyError::ExistenceRule {
+                            tri: ti,
+                            why: "an edge neighbour is more than one level finer",
+                        });
                     }
                 }
             }
@@ -500,8 +492,7 @@ impl Hierarchy {
     fn parent_edge(&self, t: u32, j: usize) -> Option<usize> {
         let p = self.tris[t as usize].parent;
         let index = (t - self.tris[p as usize].child) as usize;
-        // Child i's edge i and child (i+2)%3's edge i... in the canonical layout, child `i`
-        // (i < 3) has its edges `i` and `i + 2 (mod 3)` on the parent's edges `i` and
+        // In the canonical layout, child `i` (i < 3) has its edges `i` and `i + 2 (mod 3)` on the parent's edges `i` and
         // `i + 2 (mod 3)`; child 3 has none.
         (index < 3 && (j == index || j == prev3(index))).then_some(j)
     }
@@ -512,6 +503,9 @@ impl Hierarchy {
             return false;
         };
         let nc = self.tris[n as usize].child;
+        if nc == NONE {
+            return false; // a leaf neighbour: same level
+        }
         [nc + jn as u32, nc + next3(jn) as u32]
             .iter()
             .any(|&k| !self.tris[k as usize].is_leaf())

@@ -141,25 +141,19 @@ impl PinholeView {
 #[derive(Clone, Copy, Debug)]
 pub struct PixelRect<'a> {
     view: &'a PinholeView,
-    /// Left column.
-    pub x0: u32,
-    /// Top row.
-    pub y0: u32,
-    /// One past the right column.
-    pub x1: u32,
-    /// One past the bottom row.
-    pub y1: u32,
+    /// The pixels.
+    pub rect: Rect,
 }
 
 impl PixelRect<'_> {
     /// The number of rays.
     pub fn len(&self) -> usize {
-        (self.x1.saturating_sub(self.x0)) as usize * (self.y1.saturating_sub(self.y0)) as usize
+        self.rect.len()
     }
 
     /// Whether the rectangle is empty.
     pub fn is_empty(&self) -> bool {
-        self.x0 >= self.x1 || self.y0 >= self.y1
+        self.rect.len() == 0
     }
 }
 
@@ -179,6 +173,28 @@ pub struct Rect {
     pub x1: u32,
     /// One past the bottom row.
     pub y1: u32,
+}
+
+impl Rect {
+    /// The whole image of `width × height` pixels.
+    pub fn full(width: u32, height: u32) -> Self {
+        Self {
+            x0: 0,
+            y0: 0,
+            x1: width,
+            y1: height,
+        }
+    }
+
+    /// The number of pixels.
+    pub fn len(&self) -> usize {
+        self.x1.saturating_sub(self.x0) as usize * self.y1.saturating_sub(self.y0) as usize
+    }
+
+    /// Whether it holds no pixel.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
 }
 
 /// The part of `rect` whose rays can hit `volume`, for a camera looking along `forward`
@@ -231,7 +247,7 @@ pub fn restrict_rect(
             return None;
         }
     }
-    if (r.x1 - r.x0) * (r.y1 - r.y0) > EXACT_TEST_MAX_PIXELS {
+    if r.len() > EXACT_TEST_MAX_PIXELS as usize {
         return Some(r);
     }
     (r.y0..r.y1)
@@ -242,14 +258,8 @@ pub fn restrict_rect(
 impl RaySet for PixelRect<'_> {
     fn restrict(&self, volume: &BoundingVolume) -> Option<Self> {
         let v = self.view;
-        let rect = Rect {
-            x0: self.x0,
-            y0: self.y0,
-            x1: self.x1,
-            y1: self.y1,
-        };
-        let r = restrict_rect(
-            rect,
+        let rect = restrict_rect(
+            self.rect,
             volume,
             v.eye,
             v.forward,
@@ -260,13 +270,7 @@ impl RaySet for PixelRect<'_> {
                 volume.ray_interval(v.eye, d, f64::INFINITY).is_some()
             },
         )?;
-        Some(PixelRect {
-            view: v,
-            x0: r.x0,
-            y0: r.y0,
-            x1: r.x1,
-            y1: r.y1,
-        })
+        Some(PixelRect { view: v, rect })
     }
 }
 
@@ -282,10 +286,7 @@ impl<'a> View for &'a PinholeView {
     fn rays(&self) -> PixelRect<'a> {
         PixelRect {
             view: self,
-            x0: 0,
-            y0: 0,
-            x1: self.width,
-            y1: self.height,
+            rect: Rect::full(self.width, self.height),
         }
     }
 }
@@ -313,7 +314,7 @@ mod tests {
         let all = view.rays();
         let small = BoundingVolume::of_points([DVec3::splat(-0.05), DVec3::splat(0.05)]).unwrap();
         let r = all.restrict(&small).expect("the centre box is seen");
-        assert!(r.len() < 16 && r.x0 <= 32 && r.x1 >= 32, "{r:?}");
+        assert!(r.len() < 16 && r.rect.x0 <= 32 && r.rect.x1 >= 32, "{r:?}");
         let behind =
             BoundingVolume::of_points([DVec3::new(0.0, 0.0, 6.0), DVec3::new(0.1, 0.1, 6.1)])
                 .unwrap();
