@@ -124,6 +124,13 @@ pub fn peak_memory_bytes() -> Option<u64> {
         .map(|kb| kb * 1024)
 }
 
+/// Resets the peak resident set ([`peak_memory_bytes`]) to the current one, so that the
+/// next job's peak is its own when several run in one process (Linux: writing `5` to
+/// `/proc/self/clear_refs`). Returns whether the kernel accepted it.
+pub fn reset_peak_memory() -> bool {
+    std::fs::write("/proc/self/clear_refs", "5").is_ok()
+}
+
 /// The camera of a scene.
 ///
 /// # Errors

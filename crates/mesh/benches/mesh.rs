@@ -4,7 +4,7 @@
 use std::hint::black_box;
 use std::path::Path;
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use glam::DVec3;
 use subtrace_mesh::{BuildOptions, HalfEdgeMesh, io};
 
@@ -18,6 +18,8 @@ fn bench_build(c: &mut Criterion) {
     assert_eq!(soup.triangles.len(), 1_000_000);
     let mut g = c.benchmark_group("build");
     g.sample_size(10);
+    // Throughput in triangles, read by `cargo xtask bench`.
+    g.throughput(Throughput::Elements(soup.triangles.len() as u64));
     g.bench_function("half_edge_1M_triangles", |b| {
         b.iter(|| {
             HalfEdgeMesh::build(
@@ -42,6 +44,7 @@ fn bench_ply(c: &mut Criterion) {
     io::write_ply(&mut bytes, &positions, &soup.triangles, &[], "bench").unwrap();
     let mut g = c.benchmark_group("ply");
     g.sample_size(10);
+    g.throughput(Throughput::Elements(soup.triangles.len() as u64));
     g.bench_function("read_binary_1M_triangles", |b| {
         b.iter(|| io::parse_ply(black_box(&bytes), Path::new("bench.ply")).unwrap())
     });

@@ -5,7 +5,7 @@
 
 use std::hint::black_box;
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
 use subtrace_mesh::{BuildOptions, io};
@@ -43,6 +43,8 @@ fn bench(c: &mut Criterion) {
     };
     let mut g = c.benchmark_group("rays");
     g.sample_size(10);
+    // Throughput in rays (one per pixel), read by `cargo xtask bench`.
+    g.throughput(Throughput::Elements(1920 * 1080));
     for threads in [1usize, 2] {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)

@@ -6,7 +6,7 @@
 
 use std::hint::black_box;
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use glam::DVec3;
 use subtrace_mesh::{BuildOptions, HalfEdgeMesh, io};
 use subtrace_subdiv::{AdaptiveOptions, AdaptiveRefiner, Creases, PinholeView, Scheme};
@@ -40,18 +40,19 @@ fn bench(c: &mut Criterion) {
         ("bunny_closeup_1920x1080", 1920, 1080, 10.0),
     ] {
         let v = view(&mesh, w, h, nearer);
-        g.bench_function(name, |b| {
-            b.iter(|| {
-                let mut r = AdaptiveRefiner::new(
-                    black_box(&mesh),
-                    Scheme::Loop,
-                    &Creases::none(),
-                    AdaptiveOptions::default(),
-                );
-                r.refine(&&v);
-                r.tessellate()
-            })
-        });
+        let run = || {
+            let mut r = AdaptiveRefiner::new(
+                black_box(&mesh),
+                Scheme::Loop,
+                &Creases::none(),
+                AdaptiveOptions::default(),
+            );
+            r.refine(&&v);
+            r.tessellate()
+        };
+        // Throughput in output triangles, read by `cargo xtask bench`.
+        g.throughput(Throughput::Elements(run().triangles.len() as u64));
+        g.bench_function(name, |b| b.iter(run));
     }
     g.finish();
 }

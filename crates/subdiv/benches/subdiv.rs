@@ -4,7 +4,7 @@
 
 use std::hint::black_box;
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use subtrace_mesh::{BuildOptions, HalfEdgeMesh, io};
 use subtrace_subdiv::uniform::{refine_level, refine_topology, subdivide_values};
 use subtrace_subdiv::{Creases, Level, Scheme, refine_uniform};
@@ -18,12 +18,17 @@ fn bench_uniform(c: &mut Criterion) {
     let mesh = bunny();
     let mut g = c.benchmark_group("uniform");
     g.sample_size(10);
+    // Throughput in output triangles (`4^L · n0`), read by `cargo xtask bench`.
+    let n0 = mesh.num_faces() as u64;
+    g.throughput(Throughput::Elements(n0 << 10));
     g.bench_function("loop_bunny_level5", |b| {
         b.iter(|| refine_uniform(black_box(&mesh), Scheme::Loop, 5, &Creases::none()))
     });
+    g.throughput(Throughput::Elements(n0 << 4));
     g.bench_function("loop_bunny_level2", |b| {
         b.iter(|| refine_uniform(black_box(&mesh), Scheme::Loop, 2, &Creases::none()))
     });
+    g.throughput(Throughput::Elements(n0 << 8));
     g.bench_function("butterfly_bunny_level4", |b| {
         b.iter(|| refine_uniform(black_box(&mesh), Scheme::Butterfly, 4, &Creases::none()))
     });
@@ -31,6 +36,7 @@ fn bench_uniform(c: &mut Criterion) {
     let l4 = refine_uniform(&mesh, Scheme::Loop, 4, &Creases::none())
         .finest()
         .clone();
+    g.throughput(Throughput::Elements(n0 << 10));
     g.bench_function("loop_step_4_to_5", |b| {
         b.iter(|| refine_level(black_box(&l4), Scheme::Loop))
     });
@@ -41,6 +47,8 @@ fn bench_uniform(c: &mut Criterion) {
         b.iter(|| subdivide_values(black_box(&l4), Scheme::Loop, l4.mesh.positions()))
     });
     let l5: Level = refine_level(&l4, Scheme::Loop);
+    // Limit positions: throughput in vertices.
+    g.throughput(Throughput::Elements(l5.mesh.num_vertices() as u64));
     g.bench_function("loop_limit_positions_level5", |b| {
         b.iter(|| subtrace_subdiv::limit::loop_limit_values(black_box(&l5), l5.mesh.positions()))
     });

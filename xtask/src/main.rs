@@ -1,0 +1,146 @@
+//! `cargo xtask`: the project's tasks. The render suite (render the scenes of
+//! `data/suites/*.toml`, compare each with its reference image and with uniform
+//! subdivision, write a report with plots), `bless` (rewrite reference images) and `bench`
+//! (criterion benches plus the end-to-end comparison, one table).
+//!
+//! # The map
+//!
+//! | module | owns |
+//! |---|---|
+//! | [`suite`] | the suite file: scenes, overrides, thresholds, the resolution sweep |
+//! | [`scene_run`] | one scene: adaptive render, uniform render, reference check |
+//! | [`sweep`] | the resolution sweep |
+//! | [`image_diff`] | image differences (mean, max, share over 1/255) and difference images |
+//! | [`plots`] | the report's plots (plotters, bundled font) |
+//! | [`report`] | `results.json`, `report.md`, self-contained `index.html` |
+//! | [`render_suite`] | the `render-suite` and `bless` commands |
+//! | [`bench`] | the `bench` command |
+//!
+//! # Example
+//!
+//! ```text
+//! cargo xtask render-suite --suite quick        # target/render-suite/index.html
+//! cargo xtask bless --suite quick               # rewrite data/scenes/*.quick.ref.png
+//! cargo xtask bench                             # target/bench/report.md
+//! ```
+
+mod bench;
+mod image_diff;
+mod plots;
+mod render_suite;
+mod report;
+mod scene_run;
+mod suite;
+mod sweep;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// Project tasks for subtrace.
+#[derive(Debug, Parser)]
+#[command(name = "cargo xtask", about, long_about = None)]
+struct Cli {
+    /// Worker threads (default: all cores).
+    #[arg(long, global = true)]
+    threads: Option<usize>,
+    #[command(subcommand)]
+    command: Task,
+}
+
+#[derive(Debug, Subcommand)]
+enum Task {
+    /// Render a suite, compare with reference images and with uniform subdivision, and
+    /// write index.html, report.md, results.json and plots/ into --out. Exits 1 if a
+    /// scene fails to render, misses its reference or differs from it beyond its
+    /// threshold; the report is written either way.
+    #[command(
+        after_help = "Suites: quick (small images, run by CI), full (1920×1080, for people and measurements), or a suite file.\n\
+Reference images are NAME.ref.png beside each scene; only `cargo xtask bless` writes them.\n\
+Timings from this (dev) build are indicative; `cargo xtask bench` measures from a release build."
+    )]
+    RenderSuite {
+        /// quick, full, or a suite file (.toml).
+        #[arg(long, default_value = "quick")]
+        suite: String,
+        /// The report folder (default: target/render-suite; created; an earlier report in
+        /// it is replaced, other files never).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Render a suite's scenes and rewrite their reference images (NAME.ref.png beside
+    /// each scene). The only command that writes references.
+    Bless {
+        /// quick, full, or a suite file (.toml).
+        #[arg(long, default_value = "quick")]
+        suite: String,
+        /// Only these scenes (names as in the report; repeatable).
+        #[arg(long = "only", value_name = "NAME")]
+        only: Vec<String>,
+    },
+    /// Run the criterion benches and the end-to-end comparison (release build) and write
+    /// target/bench/report.md.
+    Bench {
+        /// The suite for the end-to-end comparison.
+        #[arg(long, default_value = "full")]
+        suite: String,
+        /// Do not run `cargo bench` (report the criterion results already on disk).
+        #[arg(long)]
+        skip_criterion: bool,
+        /// Do not run the suite.
+        #[arg(long)]
+        skip_suite: bool,
+    },
+}
+
+fn run(cli: Cli) -> anyhow::Result<bool> {
+    if let Some(n) = cli.threads {
+        anyhow::ensure!(n > 0, "--threads must be at least 1");
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+            .ok();
+    }
+    match cli.command {
+        Task::RenderSuite { suite, out } => {
+            let out = out.unwrap_or_else(|| bench::target_dir().join("render-suite"));
+            let r = render_suite::render_suite(&suite, &out)?;
+            let failures = r.failures();
+            eprintln!(
+                "render-suite: {} scenes; report {}",
+                r.scenes.len() + r.errors.len(),
+                out.join("index.html").display()
+            );
+            for f in &failures {
+                eprintln!("FAIL {f}");
+            }
+            Ok(failures.is_empty())
+        }
+        Task::Bless { suite, only } => {
+            let w = render_suite::bless(&suite, &only)?;
+            eprintln!("bless: {} reference images written", w.len());
+            Ok(true)
+        }
+        Task::Bench {
+            suite,
+            skip_criterion,
+            skip_suite,
+        } => {
+            let p = bench::run(&suite, skip_criterion, skip_suite)?;
+            eprintln!("bench: {}", p.display());
+            Ok(true)
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    match run(Cli::parse()) {
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::FAILURE,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
