@@ -153,7 +153,7 @@ pub fn camera_of(scene: &Scene) -> Result<Camera, CliError> {
         o.width as u32,
         o.height as u32,
     )
-    .map_err(|e| CliError::bad_input(anyhow!("{}: camera: {e}", scene.path.display())))?;
+    .map_err(|e| CliError::bad_input(anyhow!("{}: camera: {e}", scene.locate("eye", 0))))?;
     camera.samples = o.samples as u32;
     camera.seed = o.seed;
     camera.tolerance = scene.config.subdivision.pixel_tolerance;
@@ -278,7 +278,7 @@ pub fn run(scene: &Scene) -> Result<Rendered, CliError> {
             if need > budget {
                 return Err(CliError::bad_input(anyhow!(
                     "{}: uniform subdivision of {} triangles to level {levels} needs about {:.1} GiB; the budget is {:.1} GiB (a quarter of this machine's memory)",
-                    scene.path.display(),
+                    scene.locate("levels", 0),
                     mesh.num_faces(),
                     need as f64 / f64::from(1u32 << 30),
                     budget as f64 / f64::from(1u32 << 30)

@@ -84,48 +84,67 @@ fn every_shipped_scene_renders_at_a_small_size() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// `(file, arguments, expected)` rows of `tests/data/bad_scenes/README.md`.
+fn bad_scene_rows() -> Vec<(String, String, String)> {
+    let text = std::fs::read_to_string(root().join("tests/data/bad_scenes/README.md")).unwrap();
+    text.lines()
+        .filter(|l| l.starts_with("| ") && !l.starts_with("| file"))
+        .map(|l| {
+            let cells: Vec<&str> = l.trim_matches('|').split('|').map(str::trim).collect();
+            assert_eq!(cells.len(), 3, "row {l}");
+            let expected = cells[2].strip_prefix('`').and_then(|c| c.strip_suffix('`'));
+            (
+                cells[0].to_string(),
+                cells[1].to_string(),
+                expected.expect("expected text in backquotes").to_string(),
+            )
+        })
+        .collect()
+}
+
 #[test]
-fn bad_scenes_exit_with_2_and_name_the_file_and_line() {
+fn every_bad_scene_is_documented_and_every_row_has_a_file() {
+    let mut documented: Vec<String> = bad_scene_rows().into_iter().map(|r| r.0).collect();
+    documented.sort();
+    documented.dedup();
+    let mut present: Vec<String> = std::fs::read_dir(root().join("tests/data/bad_scenes"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .filter(|n| n.ends_with(".toml"))
+        .collect();
+    present.sort();
+    assert_eq!(present, documented);
+    assert!(documented.len() >= 25);
+}
+
+#[test]
+fn bad_scenes_exit_with_2_and_give_their_documented_message() {
     let dir = scratch("bad");
     let out = dir.join("x.png");
-    for (file, want) in [
-        (
-            "unknown_key.toml",
-            "unknown_key.toml:4:1: unknown field `zoom`",
-        ),
-        ("wrong_type.toml", "wrong_type.toml:3:10: invalid type"),
-        ("missing_mesh.toml", "missing_mesh.toml:6: object 1"),
-        (
-            "zero_size.toml",
-            "zero_size.toml:9: output.width must be at least 1 pixel",
-        ),
-        (
-            "negative_size.toml",
-            "negative_size.toml:10: output.height must be at least 1 pixel, got -4",
-        ),
-        (
-            "fov_180.toml",
-            "fov_180.toml:4: camera.fov_deg must be between 0 and 180",
-        ),
-        (
-            "zero_samples.toml",
-            "zero_samples.toml:9: output.samples must be between 1 and 64",
-        ),
-        ("broken_toml.toml", "broken_toml.toml:3:18:"),
-    ] {
-        let scene = root().join("tests/data/bad_scenes").join(file);
-        let o = subtrace(&[
-            "render",
-            scene.to_str().unwrap(),
-            "-o",
-            out.to_str().unwrap(),
-        ]);
+    for (file, args, want) in bad_scene_rows() {
+        let scene = root().join("tests/data/bad_scenes").join(&file);
+        let scene_s = scene.to_str().unwrap();
+        let dir_s = dir.to_str().unwrap();
+        let extra: Vec<String> = args
+            .split_whitespace()
+            .map(|a| a.replace("SCENE", scene_s).replace("OUT", dir_s))
+            .collect();
+        let mut argv = vec!["render".to_string(), scene_s.to_string()];
+        if !extra.iter().any(|a| a == "-o") {
+            argv.extend(["-o".to_string(), out.to_str().unwrap().to_string()]);
+        }
+        argv.extend(extra);
+        let argv: Vec<&str> = argv.iter().map(String::as_str).collect();
+        let o = subtrace(&argv);
         let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{file}: {err}");
-        assert!(err.contains(want), "{file}: expected '{want}' in {err}");
-        assert!(!err.contains("panicked"), "{file}");
+        assert_eq!(o.status.code(), Some(2), "{file} {args}: {err}");
+        assert!(
+            err.contains(&want),
+            "{file} {args}: expected '{want}' in {err}"
+        );
+        assert!(!err.contains("panicked"), "{file} {args}");
+        assert!(!out.exists(), "{file} {args}: no image on an error");
     }
-    assert!(!out.exists());
     std::fs::remove_dir_all(&dir).ok();
 }
 

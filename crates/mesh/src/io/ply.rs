@@ -146,7 +146,8 @@ fn check_header(header: &Header, path: &Path) -> Result<(), ReadError> {
             Some(PropertyType::Scalar(ScalarType::Float | ScalarType::Double)) => {}
             Some(t) => {
                 return Err(bad(format!(
-                    "vertex property '{axis}' is {t:?}, expected float or double"
+                    "vertex property '{axis}' is {}, expected float or double",
+                    type_name(t)
                 )));
             }
             None => return Err(bad(format!("vertex element has no '{axis}' property"))),
@@ -170,6 +171,24 @@ fn check_header(header: &Header, path: &Path) -> Result<(), ReadError> {
         ))),
         PropertyType::List(..) => Ok(()),
         PropertyType::Scalar(_) => Err(bad(format!("face property '{}' must be a list", list.0))),
+    }
+}
+
+/// A property type as a PLY header spells it (`int`, `list uchar int`).
+fn type_name(t: &PropertyType) -> String {
+    let scalar = |s: &ScalarType| match s {
+        ScalarType::Char => "char",
+        ScalarType::UChar => "uchar",
+        ScalarType::Short => "short",
+        ScalarType::UShort => "ushort",
+        ScalarType::Int => "int",
+        ScalarType::UInt => "uint",
+        ScalarType::Float => "float",
+        ScalarType::Double => "double",
+    };
+    match t {
+        PropertyType::Scalar(s) => scalar(s).to_string(),
+        PropertyType::List(n, s) => format!("list {} {}", scalar(n), scalar(s)),
     }
 }
 
