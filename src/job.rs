@@ -15,7 +15,7 @@ use subtrace_subdiv::{
 };
 
 use crate::exit::CliError;
-use crate::memory::{default_budget_bytes, uniform_estimate_bytes};
+use crate::memory::{default_budget_bytes, uniform_render_estimate_bytes};
 use crate::scene::Scene;
 
 /// Seconds spent in each phase.
@@ -220,6 +220,7 @@ pub fn run(scene: &Scene) -> Result<Rendered, CliError> {
     }
     let mut objects = Vec::new();
     let mut tessellations = Vec::new();
+    let mut planned = 0u64;
     for (i, o) in cfg.objects.iter().enumerate() {
         let path = scene.resolve(&o.mesh);
         let context = |e: anyhow::Error| {
@@ -273,11 +274,14 @@ pub fn run(scene: &Scene) -> Result<Rendered, CliError> {
         let t2 = Instant::now();
         let (tess, stats) = if cfg.subdivision.mode == "uniform" {
             let levels = cfg.subdivision.levels;
-            let need = uniform_estimate_bytes(mesh.num_faces(), levels);
+            // Every object's uniform render counts against one budget.
+            planned =
+                planned.saturating_add(uniform_render_estimate_bytes(mesh.num_faces(), levels));
+            let need = planned;
             let budget = default_budget_bytes();
             if need > budget {
                 return Err(CliError::bad_input(anyhow!(
-                    "{}: uniform subdivision of {} triangles to level {levels} needs about {:.1} GiB; the budget is {:.1} GiB (a quarter of this machine's memory)",
+                    "{}: rendering {} triangles uniformly subdivided to level {levels} needs about {:.1} GiB; the budget is {:.1} GiB (a quarter of this machine's memory)",
                     scene.locate("levels", 0),
                     mesh.num_faces(),
                     need as f64 / f64::from(1u32 << 30),

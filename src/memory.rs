@@ -24,3 +24,16 @@ pub fn uniform_estimate_bytes(faces: usize, levels: u32) -> u64 {
         .saturating_mul(1u64.checked_shl(2 * levels).unwrap_or(u64::MAX))
         .saturating_mul(UNIFORM_BYTES_PER_TRIANGLE)
 }
+
+/// The peak memory of a whole uniform *render* per output triangle: subdivision, the
+/// tessellation, the render mesh and the BVH build, with headroom: 450 bytes. Measured:
+/// 387–392 bytes (peak RSS of `subtrace render data/scenes/bunny.toml` in uniform mode at
+/// levels 4 and 5, 0.94 M and 3.76 M triangles, release build); the BVH build is most of it.
+pub const UNIFORM_RENDER_BYTES_PER_TRIANGLE: u64 = 450;
+
+/// Estimated peak bytes of rendering `faces` triangles uniformly subdivided to `levels`.
+pub fn uniform_render_estimate_bytes(faces: usize, levels: u32) -> u64 {
+    (faces as u64)
+        .saturating_mul(1u64.checked_shl(2 * levels).unwrap_or(u64::MAX))
+        .saturating_mul(UNIFORM_RENDER_BYTES_PER_TRIANGLE)
+}

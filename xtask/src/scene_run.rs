@@ -6,7 +6,7 @@ use std::path::Path;
 use anyhow::Context;
 use serde::Serialize;
 use subtrace::job::{self, RenderStats};
-use subtrace::memory::uniform_estimate_bytes;
+use subtrace::memory::uniform_render_estimate_bytes;
 use subtrace::scene::Scene;
 use subtrace_render::{Film, Layer};
 
@@ -106,7 +106,8 @@ fn rgb8(film: &Film, layer: Layer) -> Rgb8 {
 }
 
 /// The uniform level to compare with: the deepest adaptive level, or the deepest whose
-/// estimate fits `budget` (and `cap`), with the reason.
+/// render estimate (`subtrace::memory::uniform_render_estimate_bytes`) fits `budget` (and
+/// `cap`), with the reason.
 pub fn uniform_level(
     adaptive: &RenderStats,
     budget: u64,
@@ -124,7 +125,7 @@ pub fn uniform_level(
     let target = u32::from(adaptive.deepest_level);
     let mut fit = None;
     for l in 0..=target.min(cap.unwrap_or(u32::MAX)) {
-        if uniform_estimate_bytes(base, l) <= budget {
+        if uniform_render_estimate_bytes(base, l) <= budget {
             fit = Some(l);
         }
     }
@@ -134,7 +135,11 @@ pub fn uniform_level(
             Some(l),
             format!("level {l}: the deepest level the adaptive run reached"),
         ),
-        Some(l) if cap.is_some_and(|c| l == c && uniform_estimate_bytes(base, l + 1) <= budget) => {
+        Some(l)
+            if cap.is_some_and(|c| {
+                l == c && uniform_render_estimate_bytes(base, l + 1) <= budget
+            }) =>
+        {
             (
                 Some(l),
                 format!(
@@ -146,7 +151,7 @@ pub fn uniform_level(
             Some(l),
             format!(
                 "level {l}: the deepest that fits the {mib} MiB budget (the adaptive run reached level {target}, which would need about {} MiB)",
-                uniform_estimate_bytes(base, target) >> 20
+                uniform_render_estimate_bytes(base, target) >> 20
             ),
         ),
         None => (None, format!("not even level 0 fits the {mib} MiB budget")),
@@ -299,10 +304,10 @@ mod tests {
 
     #[test]
     fn the_budget_caps_the_uniform_level_and_says_so() {
-        // 1000 triangles at level 5: 1000 · 1024 · 100 B ≈ 98 MiB; level 4 ≈ 24 MiB.
-        let (l, why) = uniform_level(&stats(1000, 5), 50 << 20, None);
+        // 1000 triangles at level 5: 1000 · 1024 · 450 B ≈ 439 MiB; level 4 ≈ 110 MiB.
+        let (l, why) = uniform_level(&stats(1000, 5), 200 << 20, None);
         assert_eq!(l, Some(4));
-        assert!(why.contains("fits the 50 MiB budget"), "{why}");
+        assert!(why.contains("fits the 200 MiB budget"), "{why}");
         let (l, why) = uniform_level(&stats(1000, 5), 1 << 30, Some(2));
         assert_eq!(l, Some(2));
         assert!(why.contains("uniform_max_level"), "{why}");
