@@ -40,7 +40,7 @@ use clap::{Parser, Subcommand};
 
 /// Project tasks for subtrace.
 #[derive(Debug, Parser)]
-#[command(name = "cargo xtask", about, long_about = None)]
+#[command(name = "xtask", bin_name = "cargo xtask", about, long_about = None)]
 struct Cli {
     /// Worker threads (default: all cores).
     #[arg(long, global = true)]
@@ -51,10 +51,12 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Task {
-    /// Render a suite, compare with reference images and with uniform subdivision, and
-    /// write index.html, report.md, results.json and plots/ into --out. Exits 1 if a
-    /// scene fails to render, misses its reference or differs from it beyond its
-    /// threshold; the report is written either way.
+    /// Render a suite against its reference images and uniform subdivision; write a report.
+    ///
+    /// Writes index.html (self-contained), report.md, results.json and plots/ into --out.
+    /// Exits 0 when every scene matches its reference, 1 if a scene fails to render, has
+    /// no reference or differs from it beyond its threshold (the report is written either
+    /// way), 2 on a bad suite file or output folder.
     #[command(
         after_help = "Suites: quick (small images, run by CI), full (1920×1080, for people and measurements), or a suite file.\n\
 Reference images are NAME.ref.png beside each scene; only `cargo xtask bless` writes them.\n\
@@ -69,8 +71,10 @@ Timings from this (dev) build are indicative; `cargo xtask bench` measures from 
         #[arg(long)]
         out: Option<PathBuf>,
     },
-    /// Render a suite's scenes and rewrite their reference images (NAME.ref.png beside
-    /// each scene). The only command that writes references.
+    /// Rewrite a suite's reference images (the only command that writes them).
+    ///
+    /// Renders each scene and writes NAME.ref.png beside it. Look at the difference
+    /// images of a render-suite run first, and say in the commit why the images changed.
     Bless {
         /// quick, full, or a suite file (.toml).
         #[arg(long, default_value = "quick")]
@@ -79,8 +83,9 @@ Timings from this (dev) build are indicative; `cargo xtask bench` measures from 
         #[arg(long = "only", value_name = "NAME")]
         only: Vec<String>,
     },
-    /// Run the criterion benches and the end-to-end comparison (release build) and write
-    /// target/bench/report.md.
+    /// Run the criterion benches and the end-to-end comparison; write target/bench/report.md.
+    ///
+    /// Both run from a release build (a dev build re-runs itself with --release).
     Bench {
         /// The suite for the end-to-end comparison.
         #[arg(long, default_value = "full")]
