@@ -155,7 +155,7 @@ fn markdown(r: &SuiteResults, plots: &[(&str, &str, Vec<u8>)]) -> String {
     let _ = writeln!(m, "## Adaptive renders\n");
     let _ = writeln!(
         m,
-        "| scene | size | triangles | deepest level | 4^k·n0 at it | per covered px | refine s | tessellate s | trace s | total s | peak MiB | reference | mean | max | share > 1/255 |"
+        "| scene | size | triangles | deepest level | 4^k·n0 at it | per covered px | refine s | tessellate s | bvh + trace s | total s | peak MiB | reference | mean | max | share > 1/255 |"
     );
     let _ = writeln!(
         m,
@@ -213,18 +213,24 @@ fn markdown(r: &SuiteResults, plots: &[(&str, &str, Vec<u8>)]) -> String {
     for s in &r.scenes {
         let _ = write!(
             m,
-            "### {}\n\n![adaptive]({}) ![level]({})",
+            "### {}\n\n![adaptive]({}) ![level image]({})",
             s.name, s.images.adaptive, s.images.level
         );
-        for p in [
-            &s.images.uniform,
-            &s.images.uniform_difference,
-            &s.images.reference_difference,
-        ]
-        .into_iter()
-        .flatten()
-        {
-            let _ = write!(m, " ![{p}]({p})");
+        let uniform = s
+            .uniform
+            .level
+            .map_or("uniform".to_string(), |l| format!("uniform level {l}"));
+        for (alt, p) in [
+            (uniform.as_str(), &s.images.uniform),
+            ("adaptive against uniform", &s.images.uniform_difference),
+            (
+                "adaptive against the reference",
+                &s.images.reference_difference,
+            ),
+        ] {
+            if let Some(p) = p {
+                let _ = write!(m, " ![{alt}]({p})");
+            }
         }
         m.push_str("\n\n");
     }
@@ -281,7 +287,7 @@ fn html(r: &SuiteResults, md: &str, out: &Path) -> anyhow::Result<String> {
     let mut h = String::new();
     let _ = write!(
         h,
-        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>subtrace render suite {}</title>\n<style>body{{font-family:sans-serif;margin:2em;max-width:1800px}}table{{border-collapse:collapse;font-size:13px;margin:1em 0}}td,th{{border:1px solid #bbb;padding:3px 6px;text-align:right}}td:first-child,th:first-child{{text-align:left}}img{{margin:4px;border:1px solid #ddd;vertical-align:top;max-width:100%}}figure{{display:inline-block;margin:4px}}figcaption{{font-size:12px;color:#444}}.fail{{color:#b00}}</style></head><body>\n",
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>subtrace render suite {}</title>\n<style>body{{font-family:sans-serif;margin:2em;max-width:1800px}}table{{border-collapse:collapse;font-size:13px;margin:1em 0}}td,th{{border:1px solid #bbb;padding:3px 6px;text-align:right}}td:first-child,th:first-child{{text-align:left}}img{{margin:4px;border:1px solid #ddd;vertical-align:top;max-width:100%}}img.shot{{width:400px;image-rendering:pixelated}}figure{{display:inline-block;margin:4px}}figcaption{{font-size:12px;color:#444}}.fail{{color:#b00}}</style></head><body>\n",
         escape(&r.suite)
     );
     let mut in_table = false;
@@ -330,9 +336,14 @@ fn html(r: &SuiteResults, md: &str, out: &Path) -> anyhow::Result<String> {
                 let file = rest.trim().trim_end_matches(')');
                 let bytes = std::fs::read(out.join(file))
                     .with_context(|| format!("{}: cannot read", out.join(file).display()))?;
+                let class = if file.starts_with("plots/") {
+                    "plot"
+                } else {
+                    "shot"
+                };
                 let _ = writeln!(
                     h,
-                    "<figure><img src=\"{}\" alt=\"{}\"><figcaption>{}</figcaption></figure>",
+                    "<figure><img class=\"{class}\" src=\"{}\" alt=\"{}\"><figcaption>{}</figcaption></figure>",
                     data_uri(&bytes),
                     escape(alt),
                     escape(alt)
