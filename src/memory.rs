@@ -26,10 +26,11 @@ pub fn uniform_estimate_bytes(faces: usize, levels: u32) -> u64 {
 }
 
 /// The peak memory of a whole uniform *render* per output triangle: subdivision, the
-/// tessellation, the render mesh and the BVH build, with headroom: 450 bytes. Measured:
-/// 387–392 bytes (peak RSS of `subtrace render data/scenes/bunny.toml` in uniform mode at
-/// levels 4 and 5, 0.94 M and 3.76 M triangles, release build); the BVH build is most of it.
-pub const UNIFORM_RENDER_BYTES_PER_TRIANGLE: u64 = 450;
+/// tessellation, the render mesh and the BVH build, with headroom: 500 bytes. Measured on
+/// `data/scenes/bunny.toml` in uniform mode at level 5 (3.76 M triangles): peak heap 456
+/// bytes per triangle (1637 MiB, `cargo xtask render-suite`), peak RSS 387 (1455 MB,
+/// `subtrace render`, release); the BVH build is most of it.
+pub const UNIFORM_RENDER_BYTES_PER_TRIANGLE: u64 = 500;
 
 /// Estimated peak bytes of rendering `faces` triangles uniformly subdivided to `levels`.
 pub fn uniform_render_estimate_bytes(faces: usize, levels: u32) -> u64 {

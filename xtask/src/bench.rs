@@ -115,7 +115,7 @@ pub fn markdown(suite: Option<&SuiteResults>, criterion: &[CriterionResult]) -> 
             "## End to end: adaptive against uniform (suite `{}`, {} build, {} threads)\n",
             r.suite, r.profile, r.threads
         );
-        m.push_str("| scene | size | adaptive triangles | uniform level | uniform triangles | triangle ratio | adaptive s | uniform s | time ratio | adaptive peak MiB | uniform peak MiB | mean diff | share > 1/255 |\n");
+        m.push_str("| scene | size | adaptive triangles | uniform level | uniform triangles | triangle ratio | adaptive s | uniform s | time ratio | adaptive peak heap MiB | uniform peak heap MiB | mean diff | share > 1/255 |\n");
         m.push_str("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
         for s in &r.scenes {
             let a = &s.adaptive;
@@ -125,7 +125,7 @@ pub fn markdown(suite: Option<&SuiteResults>, criterion: &[CriterionResult]) -> 
                     l.to_string(),
                     Some(u.triangles),
                     Some(u.times.refine + u.times.tessellate + u.times.bvh + u.times.trace),
-                    u.peak_memory_bytes,
+                    s.uniform.heap_peak_bytes,
                 ),
                 _ => ("–".into(), None, None, None),
             };
@@ -145,7 +145,7 @@ pub fn markdown(suite: Option<&SuiteResults>, criterion: &[CriterionResult]) -> 
                 at,
                 us.map_or("–".into(), |t| format!("{t:.3}")),
                 us.map_or("–".into(), |t| format!("{:.2}", at / t)),
-                mib(a.peak_memory_bytes),
+                mib(Some(s.adaptive_heap_peak_bytes)),
                 mib(up),
                 s.uniform
                     .difference

@@ -15,6 +15,7 @@
 //! | [`report`] | `results.json`, `report.md`, self-contained `index.html` |
 //! | [`render_suite`] | the `render-suite` and `bless` commands |
 //! | [`bench`] | the `bench` command |
+//! | [`heap_peak`] | the counting allocator that measures each render's peak heap |
 //!
 //! # Example
 //!
@@ -25,6 +26,7 @@
 //! ```
 
 mod bench;
+mod heap_peak;
 mod image_diff;
 mod plots;
 mod render_suite;
@@ -37,6 +39,10 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+
+/// Counts live heap bytes so that each render's peak can be measured in-process.
+#[global_allocator]
+static ALLOCATOR: heap_peak::Counting = heap_peak::Counting;
 
 /// Project tasks for subtrace.
 #[derive(Debug, Parser)]

@@ -277,17 +277,14 @@ pub fn memory(results: &[SceneResult]) -> anyhow::Result<Vec<u8>> {
     for r in results {
         rows.push((
             format!("{} adaptive", r.name),
-            vec![mib(r.adaptive.peak_memory_bytes), 0.0],
+            vec![mib(Some(r.adaptive_heap_peak_bytes)), 0.0],
         ));
-        if let (Some(s), Some(l)) = (&r.uniform.stats, r.uniform.level) {
-            rows.push((
-                format!("{} uniform L{l}", r.name),
-                vec![0.0, mib(s.peak_memory_bytes)],
-            ));
+        if let (Some(h), Some(l)) = (r.uniform.heap_peak_bytes, r.uniform.level) {
+            rows.push((format!("{} uniform L{l}", r.name), vec![0.0, mib(Some(h))]));
         }
     }
     stacked_bars(
-        "Peak memory (resident set of the process during the render)",
+        "Peak heap of each render",
         "MiB",
         &rows,
         &["adaptive", "uniform"],

@@ -130,7 +130,7 @@ pub fn bless(which: &str, only: &[String]) -> anyhow::Result<Vec<std::path::Path
         .filter(|e| only.is_empty() || only.contains(&e.name))
     {
         let scene = Scene::load(&entry.scene, &entry.overrides)?;
-        let (_, film) = render(&scene).with_context(|| entry.name.clone())?;
+        let (_, film, _) = render(&scene).with_context(|| entry.name.clone())?;
         let img = Rgb8 {
             width: film.width,
             height: film.height,

@@ -155,7 +155,7 @@ fn markdown(r: &SuiteResults, plots: &[(&str, &str, Vec<u8>)]) -> String {
     let _ = writeln!(m, "## Adaptive renders\n");
     let _ = writeln!(
         m,
-        "| scene | size | triangles | deepest level | 4^k·n0 at it | per covered px | refine s | tessellate s | bvh + trace s | total s | peak MiB | reference | mean | max | share > 1/255 |"
+        "| scene | size | triangles | deepest level | 4^k·n0 at it | per covered px | refine s | tessellate s | bvh + trace s | total s | peak heap MiB | reference | mean | max | share > 1/255 |"
     );
     let _ = writeln!(
         m,
@@ -182,7 +182,7 @@ fn markdown(r: &SuiteResults, plots: &[(&str, &str, Vec<u8>)]) -> String {
             a.times.tessellate,
             a.times.bvh + a.times.trace,
             total(&a.times),
-            mib(a.peak_memory_bytes),
+            mib(Some(s.adaptive_heap_peak_bytes)),
             s.reference.status,
             diff_cells(s.reference.difference.as_ref())
         );
@@ -190,7 +190,7 @@ fn markdown(r: &SuiteResults, plots: &[(&str, &str, Vec<u8>)]) -> String {
     let _ = writeln!(m, "\n## Adaptive against uniform subdivision\n");
     let _ = writeln!(
         m,
-        "| scene | uniform level (why) | uniform triangles | adaptive triangles | uniform total s | adaptive total s | uniform peak MiB | adaptive peak MiB | mean | max | share > 1/255 |"
+        "| scene | uniform level (why) | uniform triangles | adaptive triangles | uniform total s | adaptive total s | uniform peak heap MiB | adaptive peak heap MiB | mean | max | share > 1/255 |"
     );
     let _ = writeln!(m, "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for s in &r.scenes {
@@ -204,8 +204,8 @@ fn markdown(r: &SuiteResults, plots: &[(&str, &str, Vec<u8>)]) -> String {
             s.adaptive.triangles,
             u.map_or("–".into(), |u| format!("{:.3}", total(&u.times))),
             total(&s.adaptive.times),
-            mib(u.and_then(|u| u.peak_memory_bytes)),
-            mib(s.adaptive.peak_memory_bytes),
+            mib(s.uniform.heap_peak_bytes),
+            mib(Some(s.adaptive_heap_peak_bytes)),
             diff_cells(s.uniform.difference.as_ref())
         );
     }
@@ -238,7 +238,7 @@ fn markdown(r: &SuiteResults, plots: &[(&str, &str, Vec<u8>)]) -> String {
         let _ = writeln!(m, "## Resolution sweep: `{}`\n", sw.scene);
         let _ = writeln!(
             m,
-            "| size | pixels | triangles | deepest level | refine + tessellate s | bvh + trace s | peak MiB |"
+            "| size | pixels | triangles | deepest level | refine + tessellate s | bvh + trace s | peak heap MiB |"
         );
         let _ = writeln!(m, "|---|---:|---:|---:|---:|---:|---:|");
         for p in &sw.points {
@@ -252,7 +252,7 @@ fn markdown(r: &SuiteResults, plots: &[(&str, &str, Vec<u8>)]) -> String {
                 p.deepest_level,
                 p.subdivide_seconds,
                 p.trace_seconds,
-                mib(p.peak_memory_bytes)
+                mib(Some(p.heap_peak_bytes))
             );
         }
         m.push('\n');

@@ -22,6 +22,8 @@ pub struct UniformOutcome {
     pub why: String,
     /// Its statistics.
     pub stats: Option<RenderStats>,
+    /// Its peak heap in bytes.
+    pub heap_peak_bytes: Option<u64>,
     /// Adaptive against uniform.
     pub difference: Option<Difference>,
 }
@@ -77,6 +79,8 @@ pub struct SceneResult {
     pub scene: String,
     /// The adaptive render's statistics.
     pub adaptive: RenderStats,
+    /// Its peak heap in bytes (see [`render`]).
+    pub adaptive_heap_peak_bytes: u64,
     /// The uniform comparison.
     pub uniform: UniformOutcome,
     /// The reference check.
@@ -85,16 +89,19 @@ pub struct SceneResult {
     pub images: Images,
 }
 
-/// Renders a scene once (resetting the peak-memory mark first) and returns its beauty and
-/// level images with the statistics.
+/// Renders a scene once and returns its statistics, its film and its peak heap: the most
+/// bytes it had allocated at once, above what was live before it (the statistics' resident
+/// peak is reset first too, but the C allocator keeps freed memory mapped, so that figure
+/// can include an earlier render's).
 ///
 /// # Errors
 ///
-/// A bad scene or a failed render, with the scene's name.
-pub fn render(scene: &Scene) -> anyhow::Result<(RenderStats, Film)> {
+/// A bad scene or a failed render.
+pub fn render(scene: &Scene) -> anyhow::Result<(RenderStats, Film, u64)> {
     job::reset_peak_memory();
+    let mark = crate::heap_peak::mark();
     let r = job::run(scene).map_err(|e| e.error)?;
-    Ok((r.stats, r.film))
+    Ok((r.stats, r.film, mark.peak_above()))
 }
 
 fn rgb8(film: &Film, layer: Layer) -> Rgb8 {
@@ -170,7 +177,7 @@ pub fn run_entry(
     uniform_cap: Option<u32>,
 ) -> anyhow::Result<SceneResult> {
     let scene = Scene::load(&entry.scene, &entry.overrides)?;
-    let (mut adaptive, film) = render(&scene).with_context(|| entry.name.clone())?;
+    let (mut adaptive, film, adaptive_heap) = render(&scene).with_context(|| entry.name.clone())?;
     let t = std::time::Instant::now();
     let beauty = rgb8(&film, Layer::Beauty);
     let write = |suffix: &str, img: &Rgb8| -> anyhow::Result<String> {
@@ -196,13 +203,16 @@ pub fn run_entry(
         level,
         why,
         stats: None,
+        heap_peak_bytes: None,
         difference: None,
     };
     if let Some(l) = level {
         let mut s = scene.clone();
         s.config.subdivision.mode = "uniform".into();
         s.config.subdivision.levels = l;
-        let (stats, ufilm) = render(&s).with_context(|| format!("{} (uniform)", entry.name))?;
+        let (stats, ufilm, heap) =
+            render(&s).with_context(|| format!("{} (uniform)", entry.name))?;
+        uniform.heap_peak_bytes = Some(heap);
         let u = rgb8(&ufilm, Layer::Beauty);
         uniform.difference = Some(compare(&beauty, &u)?);
         images.uniform = Some(write("uniform", &u)?);
@@ -255,6 +265,7 @@ pub fn run_entry(
         name: entry.name.clone(),
         scene: entry.scene.display().to_string(),
         adaptive,
+        adaptive_heap_peak_bytes: adaptive_heap,
         uniform,
         reference,
         images,
@@ -304,7 +315,7 @@ mod tests {
 
     #[test]
     fn the_budget_caps_the_uniform_level_and_says_so() {
-        // 1000 triangles at level 5: 1000 · 1024 · 450 B ≈ 439 MiB; level 4 ≈ 110 MiB.
+        // 1000 triangles at level 5: 1000 · 1024 · 500 B ≈ 488 MiB; level 4 ≈ 122 MiB.
         let (l, why) = uniform_level(&stats(1000, 5), 200 << 20, None);
         assert_eq!(l, Some(4));
         assert!(why.contains("fits the 200 MiB budget"), "{why}");

@@ -22,8 +22,8 @@ pub struct SweepPoint {
     pub subdivide_seconds: f64,
     /// Seconds of BVH building and tracing.
     pub trace_seconds: f64,
-    /// Peak resident memory in bytes, if known.
-    pub peak_memory_bytes: Option<u64>,
+    /// Peak heap in bytes.
+    pub heap_peak_bytes: u64,
 }
 
 /// Runs the suite's sweep, if it has one.
@@ -42,7 +42,7 @@ pub fn run(suite: &Suite) -> anyhow::Result<Option<(String, Vec<SweepPoint>)>> {
         overrides.push(format!("output.width={w}"));
         overrides.push(format!("output.height={h}"));
         let scene = Scene::load(&path, &overrides)?;
-        let (s, _) = render(&scene)?;
+        let (s, _, heap) = render(&scene)?;
         eprintln!("  sweep {w}×{h}: {} triangles", s.triangles);
         points.push(SweepPoint {
             width: w,
@@ -51,7 +51,7 @@ pub fn run(suite: &Suite) -> anyhow::Result<Option<(String, Vec<SweepPoint>)>> {
             deepest_level: s.deepest_level,
             subdivide_seconds: s.times.refine + s.times.tessellate,
             trace_seconds: s.times.bvh + s.times.trace,
-            peak_memory_bytes: s.peak_memory_bytes,
+            heap_peak_bytes: heap,
         });
     }
     Ok(Some((path.display().to_string(), points)))
