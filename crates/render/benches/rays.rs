@@ -1,6 +1,8 @@
 //! Criterion benchmark of the ray search: primary closest-hit rays through the pixel
 //! centres of a 1920×1080 view of the bunny (uniform Loop level 3 at the limit: 235k
 //! triangles, the size Embree's figure in the issue is for), one and two threads.
+//! Also the BVH build over the same triangles and over level 5 (3.76M), the cost that
+//! dominates large renders.
 //! Run: `cargo bench -p subtrace-render --bench rays`; rays/s = 2,073,600 / time.
 
 use std::hint::black_box;
@@ -64,5 +66,23 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench);
+fn bench_build(c: &mut Criterion) {
+    let soup = io::read_mesh(&subtrace_fixtures::data_meshes_dir().join("bunny.obj")).unwrap();
+    let (mesh, _) = soup.build(&BuildOptions::default()).unwrap();
+    let mut g = c.benchmark_group("bvh");
+    g.sample_size(10);
+    for level in [3, 5] {
+        let s = refine_uniform(&mesh, Scheme::Loop, level, &Creases::none());
+        let positions: Vec<Vec3> = s.limit_positions().iter().map(|p| p.as_vec3()).collect();
+        let triangles: Vec<[u32; 3]> = s.finest().mesh.triangles().collect();
+        // Throughput in triangles, read by `cargo xtask bench`.
+        g.throughput(Throughput::Elements(triangles.len() as u64));
+        g.bench_function(format!("build_bunny_level{level}"), |b| {
+            b.iter(|| Bvh::new(black_box(&positions), black_box(&triangles)))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench, bench_build);
 criterion_main!(benches);
