@@ -404,6 +404,38 @@ fn line_col(text: &str, offset: usize) -> (usize, usize) {
     (line, col)
 }
 
+/// `path:line` of `key` in the `n`-th (0-based) `[[table]]` entry, or of the entry's
+/// header when the key is not written there, or `path` alone.
+fn at_in(text: &str, path: &Path, table: &str, n: usize, key: &str) -> String {
+    let header = format!("[[{table}]]");
+    let mut seen = 0usize;
+    let mut found: Option<usize> = None;
+    for (i, l) in text.lines().enumerate() {
+        let t = l.trim();
+        if t == header {
+            if found.is_some() {
+                break;
+            }
+            if seen == n {
+                found = Some(i + 1);
+            }
+            seen += 1;
+        } else if found.is_some() {
+            if t.starts_with('[') && !t.starts_with(&format!("[{table}.")) {
+                break;
+            }
+            if t.starts_with(key) && t[key.len()..].trim_start().starts_with('=') {
+                found = Some(i + 1);
+                break;
+            }
+        }
+    }
+    match found {
+        Some(l) => format!("{}:{l}", path.display()),
+        None => path.display().to_string(),
+    }
+}
+
 /// The 1-based line of the `n`-th (0-based) `key = ...` line of `text`.
 fn key_line(text: &str, key: &str, n: usize) -> Option<usize> {
     text.lines()
@@ -526,29 +558,40 @@ fn validate(c: &SceneConfig, path: &Path, text: &str) -> anyhow::Result<()> {
             at("crease_angle_deg")
         );
     }
-    for o in &c.objects {
+    for (i, o) in c.objects.iter().enumerate() {
         if let Some(sc) = &o.scheme
             && !matches!(sc.as_str(), "loop" | "butterfly")
         {
             bail!(
-                "{}: object scheme '{sc}': expected 'loop' or 'butterfly'",
-                at("scheme")
+                "{}: object {} scheme '{sc}': expected 'loop' or 'butterfly'",
+                at_in(text, path, "objects", i, "scheme"),
+                i + 1
             );
         }
     }
     if c.objects.is_empty() {
         bail!("{}: the scene has no [[objects]]", path.display());
     }
-    for l in &c.lights {
+    for (i, l) in c.lights.iter().enumerate() {
+        let at = |key: &str| at_in(text, path, "lights", i, key);
         match (l.kind.as_str(), l.direction, l.position) {
             ("directional", Some(_), _) | ("point", _, Some(_)) => {}
             ("directional", None, _) => {
-                bail!("{}: a directional light needs a direction", at("type"))
+                bail!(
+                    "{}: light {}: a directional light needs a direction",
+                    at("type"),
+                    i + 1
+                )
             }
-            ("point", _, None) => bail!("{}: a point light needs a position", at("type")),
+            ("point", _, None) => bail!(
+                "{}: light {}: a point light needs a position",
+                at("type"),
+                i + 1
+            ),
             (k, ..) => bail!(
-                "{}: light type '{k}': expected 'directional' or 'point'",
-                at("type")
+                "{}: light {}: type '{k}': expected 'directional' or 'point'",
+                at("type"),
+                i + 1
             ),
         }
     }
