@@ -53,12 +53,17 @@ struct Estimates {
     median: Estimate,
 }
 
-/// Reads every `new/benchmark.json` + `new/estimates.json` under `criterion_dir`.
+/// Reads every `new/benchmark.json` + `new/estimates.json` under `criterion_dir`, only
+/// those written at or after `since` when given (so benches removed since an earlier run
+/// do not reappear).
 ///
 /// # Errors
 ///
 /// A file that exists but does not parse.
-pub fn read_criterion(criterion_dir: &Path) -> anyhow::Result<Vec<CriterionResult>> {
+pub fn read_criterion(
+    criterion_dir: &Path,
+    since: Option<std::time::SystemTime>,
+) -> anyhow::Result<Vec<CriterionResult>> {
     let mut out = Vec::new();
     let mut stack = vec![criterion_dir.to_path_buf()];
     while let Some(dir) = stack.pop() {
@@ -71,7 +76,12 @@ pub fn read_criterion(criterion_dir: &Path) -> anyhow::Result<Vec<CriterionResul
                 if p.file_name().is_some_and(|n| n == "new") {
                     let b = p.join("benchmark.json");
                     let s = p.join("estimates.json");
-                    if b.is_file() && s.is_file() {
+                    let fresh = since.is_none_or(|t| {
+                        std::fs::metadata(&s)
+                            .and_then(|m| m.modified())
+                            .is_ok_and(|m| m >= t)
+                    });
+                    if b.is_file() && s.is_file() && fresh {
                         let bench: Benchmark = serde_json::from_str(&std::fs::read_to_string(&b)?)
                             .with_context(|| b.display().to_string())?;
                         let est: Estimates = serde_json::from_str(&std::fs::read_to_string(&s)?)
@@ -155,7 +165,7 @@ pub fn markdown(suite: Option<&SuiteResults>, criterion: &[CriterionResult]) -> 
                     .map_or("–".into(), |d| format!("{:.3} %", d.share * 100.0)),
             );
         }
-        m.push_str("\nTimes are refine + tessellate + BVH + trace of one render each.\n\n");
+        m.push_str("\nTimes are refine + tessellate + BVH + trace of one render each. The uniform level is the deepest the adaptive run reached or the deepest that fits the memory budget; `suite/report.md` beside this file says which, with images.\n\n");
     }
     m.push_str("## Criterion benches\n\n| bench | median | throughput |\n|---|---:|---:|\n");
     for c in criterion {
@@ -207,6 +217,8 @@ pub fn run(suite: &str, skip_criterion: bool, skip_suite: bool) -> anyhow::Resul
         return Ok(out.join("report.md"));
     }
     std::fs::create_dir_all(&out)?;
+    // Only results this run writes (a second earlier, for coarse file times).
+    let started = std::time::SystemTime::now() - std::time::Duration::from_secs(1);
     if !skip_criterion {
         eprintln!("bench: cargo bench --workspace --benches");
         let status = cargo()
@@ -223,7 +235,10 @@ pub fn run(suite: &str, skip_criterion: bool, skip_suite: bool) -> anyhow::Resul
     } else {
         Some(render_suite(suite, &out.join("suite"))?)
     };
-    let criterion = read_criterion(&target_dir().join("criterion"))?;
+    let criterion = read_criterion(
+        &target_dir().join("criterion"),
+        (!skip_criterion).then_some(started),
+    )?;
     let path = out.join("report.md");
     std::fs::write(&path, markdown(results.as_ref(), &criterion))
         .with_context(|| format!("{}: cannot write", path.display()))?;
@@ -249,7 +264,12 @@ mod tests {
             r#"{"mean":{"confidence_interval":{"confidence_level":0.95,"lower_bound":1.0,"upper_bound":3.0},"point_estimate":2.0,"standard_error":0.1},"median":{"confidence_interval":{"confidence_level":0.95,"lower_bound":1.0,"upper_bound":3.0},"point_estimate":1000000.0,"standard_error":0.1}}"#,
         )
         .unwrap();
-        let r = read_criterion(&dir).unwrap();
+        let r = read_criterion(&dir, None).unwrap();
+        let later = std::time::SystemTime::now() + std::time::Duration::from_secs(3600);
+        assert!(
+            read_criterion(&dir, Some(later)).unwrap().is_empty(),
+            "stale results are left out"
+        );
         std::fs::remove_dir_all(&dir).unwrap();
         assert_eq!(
             r,
