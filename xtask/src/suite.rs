@@ -345,12 +345,32 @@ mod tests {
     }
 
     #[test]
-    fn the_shipped_suites_parse() {
+    fn the_shipped_suites_parse_and_every_reference_belongs_to_a_scene() {
+        let mut references = Vec::new();
         for name in ["quick", "full"] {
             let s = Suite::load(name).unwrap();
             for e in s.entries() {
                 assert!(e.scene.is_file(), "{}: {}", name, e.scene.display());
                 subtrace::scene::Scene::load(&e.scene, &e.overrides).unwrap();
+                assert!(
+                    e.reference.is_file(),
+                    "{}: no reference image; run cargo xtask bless --suite {name} --only {}",
+                    e.reference.display(),
+                    e.name
+                );
+                references.push(e.reference);
+            }
+        }
+        // No stale reference images: each one is some shipped suite scene's.
+        let scenes = normalize(&suites_dir().join("../scenes"));
+        for f in std::fs::read_dir(&scenes).unwrap() {
+            let p = f.unwrap().path();
+            if p.to_string_lossy().ends_with(".ref.png") {
+                assert!(
+                    references.contains(&p),
+                    "{}: belongs to no suite scene",
+                    p.display()
+                );
             }
         }
     }
