@@ -37,6 +37,42 @@ pub struct PhaseTimes {
     pub write: f64,
 }
 
+impl PhaseTimes {
+    /// The phases' short names, in the order of [`PhaseTimes::seconds`].
+    pub const NAMES: [&'static str; 7] = [
+        "load",
+        "build",
+        "refine",
+        "tessellate",
+        "bvh",
+        "trace",
+        "write",
+    ];
+
+    /// Seconds per phase, in the order of [`PhaseTimes::NAMES`].
+    pub fn seconds(&self) -> [f64; 7] {
+        [
+            self.load,
+            self.half_edge_build,
+            self.refine,
+            self.tessellate,
+            self.bvh,
+            self.trace,
+            self.write,
+        ]
+    }
+
+    /// All phases.
+    pub fn total(&self) -> f64 {
+        self.seconds().iter().sum()
+    }
+
+    /// The phases that make the image from a built mesh: refine, tessellate, BVH, trace.
+    pub fn render(&self) -> f64 {
+        self.refine + self.tessellate + self.bvh + self.trace
+    }
+}
+
 /// Per object.
 #[derive(Clone, Debug, Serialize)]
 pub struct ObjectStats {
@@ -277,14 +313,13 @@ pub fn run(scene: &Scene) -> Result<Rendered, CliError> {
             // Every object's uniform render counts against one budget.
             planned =
                 planned.saturating_add(uniform_render_estimate_bytes(mesh.num_faces(), levels));
-            let need = planned;
             let budget = default_budget_bytes();
-            if need > budget {
+            if planned > budget {
                 return Err(CliError::bad_input(anyhow!(
                     "{}: rendering {} triangles uniformly subdivided to level {levels} needs about {:.1} GiB; the budget is {:.1} GiB (a quarter of this machine's memory)",
                     scene.locate("levels", 0),
                     mesh.num_faces(),
-                    need as f64 / f64::from(1u32 << 30),
+                    planned as f64 / f64::from(1u32 << 30),
                     budget as f64 / f64::from(1u32 << 30)
                 )));
             }
@@ -429,4 +464,26 @@ pub fn write_outputs(
         written.push(p);
     }
     Ok(written)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn phase_sums_count_each_phase_once() {
+        let t = PhaseTimes {
+            load: 1.0,
+            half_edge_build: 2.0,
+            refine: 4.0,
+            tessellate: 8.0,
+            bvh: 16.0,
+            trace: 32.0,
+            write: 64.0,
+        };
+        assert_eq!(t.seconds(), [1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0]);
+        assert_eq!(t.total(), 127.0);
+        assert_eq!(t.render(), 60.0);
+        assert_eq!(PhaseTimes::NAMES[1], "build");
+    }
 }

@@ -129,12 +129,12 @@ pub fn markdown(suite: Option<&SuiteResults>, criterion: &[CriterionResult]) -> 
         m.push_str("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
         for s in &r.scenes {
             let a = &s.adaptive;
-            let at = a.times.refine + a.times.tessellate + a.times.bvh + a.times.trace;
+            let at = a.times.render();
             let (ul, ut, us, up) = match (&s.uniform.stats, s.uniform.level) {
                 (Some(u), Some(l)) => (
                     l.to_string(),
                     Some(u.triangles),
-                    Some(u.times.refine + u.times.tessellate + u.times.bvh + u.times.trace),
+                    Some(u.times.render()),
                     s.uniform.heap_peak_bytes,
                 ),
                 _ => ("–".into(), None, None, None),

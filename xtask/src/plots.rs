@@ -8,6 +8,8 @@ use anyhow::anyhow;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
+use subtrace::job::PhaseTimes;
+
 use crate::image_diff::Rgb8;
 use crate::scene_run::SceneResult;
 use crate::sweep::SweepPoint;
@@ -236,34 +238,20 @@ fn stacked_bars(
 ///
 /// A drawing failure.
 pub fn phases(results: &[SceneResult]) -> anyhow::Result<Vec<u8>> {
-    let parts = [
-        "load",
-        "build",
-        "refine",
-        "tessellate",
-        "bvh",
-        "trace",
-        "write",
-    ];
     let mut rows = Vec::new();
     for r in results {
-        let row = |t: &subtrace::job::PhaseTimes| {
-            vec![
-                t.load,
-                t.half_edge_build,
-                t.refine,
-                t.tessellate,
-                t.bvh,
-                t.trace,
-                t.write,
-            ]
-        };
-        rows.push((format!("{} adaptive", r.name), row(&r.adaptive.times)));
+        rows.push((
+            format!("{} adaptive", r.name),
+            r.adaptive.times.seconds().to_vec(),
+        ));
         if let (Some(s), Some(l)) = (&r.uniform.stats, r.uniform.level) {
-            rows.push((format!("{} uniform L{l}", r.name), row(&s.times)));
+            rows.push((
+                format!("{} uniform L{l}", r.name),
+                s.times.seconds().to_vec(),
+            ));
         }
     }
-    stacked_bars("Time per phase", "seconds", &rows, &parts)
+    stacked_bars("Time per phase", "seconds", &rows, &PhaseTimes::NAMES)
 }
 
 /// Peak memory, adaptive against uniform, per scene.

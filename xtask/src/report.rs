@@ -89,10 +89,6 @@ fn diff_cells(d: Option<&Difference>) -> String {
     })
 }
 
-fn total(t: &subtrace::job::PhaseTimes) -> f64 {
-    t.load + t.half_edge_build + t.refine + t.tessellate + t.bvh + t.trace + t.write
-}
-
 /// The plots, by file name.
 fn make_plots(r: &SuiteResults) -> anyhow::Result<Vec<(&'static str, &'static str, Vec<u8>)>> {
     let mut p = vec![
@@ -181,7 +177,7 @@ fn markdown(r: &SuiteResults, plots: &[(&str, &str, Vec<u8>)]) -> String {
             a.times.refine,
             a.times.tessellate,
             a.times.bvh + a.times.trace,
-            total(&a.times),
+            a.times.total(),
             mib(Some(s.adaptive_heap_peak_bytes)),
             s.reference.status,
             diff_cells(s.reference.difference.as_ref())
@@ -202,8 +198,8 @@ fn markdown(r: &SuiteResults, plots: &[(&str, &str, Vec<u8>)]) -> String {
             s.uniform.why,
             u.map_or("–".into(), |u| u.triangles.to_string()),
             s.adaptive.triangles,
-            u.map_or("–".into(), |u| format!("{:.3}", total(&u.times))),
-            total(&s.adaptive.times),
+            u.map_or("–".into(), |u| format!("{:.3}", u.times.total())),
+            s.adaptive.times.total(),
             mib(s.uniform.heap_peak_bytes),
             mib(Some(s.adaptive_heap_peak_bytes)),
             diff_cells(s.uniform.difference.as_ref())
