@@ -343,10 +343,10 @@ impl Scene {
     pub fn from_text(path: &Path, text: &str, overrides: &[String]) -> anyhow::Result<Self> {
         let text = text.to_string();
         let mut config: SceneConfig =
-            toml::from_str(&text).map_err(|e| anyhow!(describe(path, &text, &e)))?;
+            toml::from_str(&text).map_err(|e| anyhow!(describe_toml_error(path, &text, &e)))?;
         if !overrides.is_empty() {
             let mut table: toml::Table =
-                toml::from_str(&text).map_err(|e| anyhow!(describe(path, &text, &e)))?;
+                toml::from_str(&text).map_err(|e| anyhow!(describe_toml_error(path, &text, &e)))?;
             for o in overrides {
                 apply_override(&mut table, o)?;
             }
@@ -378,8 +378,9 @@ impl Scene {
     }
 }
 
-/// `path:line:column: message` and the offending line, from a toml error.
-fn describe(path: &Path, text: &str, e: &toml::de::Error) -> String {
+/// `path:line:column: message` and the offending line, from a toml error (for any TOML
+/// file of the project: scenes, and xtask's suites).
+pub fn describe_toml_error(path: &Path, text: &str, e: &toml::de::Error) -> String {
     match e.span() {
         Some(span) => {
             let (line, col) = line_col(text, span.start);
@@ -424,7 +425,7 @@ fn at_in(text: &str, path: &Path, table: &str, n: usize, key: &str) -> String {
             if t.starts_with('[') && !t.starts_with(&format!("[{table}.")) {
                 break;
             }
-            if t.starts_with(key) && t[key.len()..].trim_start().starts_with('=') {
+            if assigns(t, key) {
                 found = Some(i + 1);
                 break;
             }
@@ -436,14 +437,17 @@ fn at_in(text: &str, path: &Path, table: &str, n: usize, key: &str) -> String {
     }
 }
 
+/// Whether the (left-trimmed) line `t` is `key = ...`.
+fn assigns(t: &str, key: &str) -> bool {
+    t.strip_prefix(key)
+        .is_some_and(|rest| rest.trim_start().starts_with('='))
+}
+
 /// The 1-based line of the `n`-th (0-based) `key = ...` line of `text`.
 fn key_line(text: &str, key: &str, n: usize) -> Option<usize> {
     text.lines()
         .enumerate()
-        .filter(|(_, l)| {
-            let t = l.trim_start();
-            t.starts_with(key) && t[key.len()..].trim_start().starts_with('=')
-        })
+        .filter(|(_, l)| assigns(l.trim_start(), key))
         .nth(n)
         .map(|(i, _)| i + 1)
 }

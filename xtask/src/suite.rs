@@ -200,17 +200,8 @@ impl Suite {
     ///
     /// As [`Suite::load`].
     pub fn from_text(path: &Path, text: &str) -> anyhow::Result<Self> {
-        let file: SuiteFile = toml::from_str(text).map_err(|e| {
-            let at = e
-                .span()
-                .map(|s| {
-                    let line = text[..s.start].matches('\n').count() + 1;
-                    let col = s.start - text[..s.start].rfind('\n').map_or(0, |i| i + 1) + 1;
-                    format!(":{line}:{col}")
-                })
-                .unwrap_or_default();
-            anyhow!("{}{at}: {}", path.display(), e.message())
-        })?;
+        let file: SuiteFile = toml::from_str(text)
+            .map_err(|e| anyhow!(subtrace::scene::describe_toml_error(path, text, &e)))?;
         let name = file.suite.name.clone().unwrap_or_else(|| {
             path.file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
