@@ -69,6 +69,19 @@ fn random_view(m: &HalfEdgeMesh, seed: u64, size: u32) -> PinholeView {
     )
 }
 
+/// A refiner of `mesh` without creases, with the default options but `max_level`.
+fn refiner(mesh: &HalfEdgeMesh, scheme: Scheme, max_level: u8) -> AdaptiveRefiner {
+    AdaptiveRefiner::new(
+        mesh,
+        scheme,
+        &Creases::none(),
+        AdaptiveOptions {
+            max_level,
+            ..Default::default()
+        },
+    )
+}
+
 fn max_level_for(m: &HalfEdgeMesh) -> u8 {
     if m.num_faces() > 5000 {
         3
@@ -86,15 +99,7 @@ fn every_vertex_the_hierarchy_makes_is_uniform_subdivisions_vertex() {
             let mesh = load(name);
             let max_level = max_level_for(&mesh);
             let view = random_view(&mesh, 7, 96);
-            let mut r = AdaptiveRefiner::new(
-                &mesh,
-                scheme,
-                &Creases::none(),
-                AdaptiveOptions {
-                    max_level,
-                    ..Default::default()
-                },
-            );
+            let mut r = refiner(&mesh, scheme, max_level);
             let stats = r.refine(&&view);
             let h = r.hierarchy();
             h.validate().unwrap_or_else(|e| panic!("{name}: {e}"));
@@ -135,15 +140,7 @@ fn refined_everywhere_it_is_uniform_subdivision_pushed_to_the_limit() {
         for name in ["icosahedron", "cube", "grid4x4", "teapot"] {
             let mesh = load(name);
             let levels = 3u8;
-            let mut r = AdaptiveRefiner::new(
-                &mesh,
-                scheme,
-                &Creases::none(),
-                AdaptiveOptions {
-                    max_level: levels,
-                    ..Default::default()
-                },
-            );
+            let mut r = refiner(&mesh, scheme, levels);
             let stats = r.refine(&EverythingView {
                 eye: DVec3::new(100.0, 0.0, 0.0),
                 epsilon: 0.0,
@@ -201,15 +198,7 @@ fn tessellations_of_closed_meshes_are_watertight_for_random_views() {
                 Scheme::Butterfly
             };
             let view = random_view(&mesh, 100 + seed, 64);
-            let mut r = AdaptiveRefiner::new(
-                &mesh,
-                scheme,
-                &Creases::none(),
-                AdaptiveOptions {
-                    max_level,
-                    ..Default::default()
-                },
-            );
+            let mut r = refiner(&mesh, scheme, max_level);
             r.refine(&&view);
             let t = r.tessellate();
             assert_eq!(t.edge_defects(), (0, 0), "{name} view {seed}");
@@ -330,15 +319,7 @@ fn local_refinement_around_targets_keeps_every_invariant() {
             .collect();
         let view = TargetView { targets, eps: 1e-6 };
         let max_level = if mesh.num_faces() > 1000 { 6 } else { 9 };
-        let mut r = AdaptiveRefiner::new(
-            &mesh,
-            scheme,
-            &Creases::none(),
-            AdaptiveOptions {
-                max_level,
-                ..Default::default()
-            },
-        );
+        let mut r = refiner(&mesh, scheme, max_level);
         let stats = r.refine(&view);
         r.hierarchy()
             .validate()
@@ -387,8 +368,7 @@ fn random_splits_need_the_closure_and_it_keeps_every_invariant() {
             } else {
                 3
             };
-            let mut r =
-                AdaptiveRefiner::new(&mesh, scheme, &Creases::none(), AdaptiveOptions::default());
+            let mut r = refiner(&mesh, scheme, AdaptiveOptions::default().max_level);
             for _ in 0..60 {
                 // A random leaf, biased to the deepest ones so the hierarchy gets deep.
                 let h = r.hierarchy();
@@ -436,12 +416,7 @@ fn the_same_output_for_one_and_two_threads() {
             .build()
             .unwrap()
             .install(|| {
-                let mut r = AdaptiveRefiner::new(
-                    &mesh,
-                    Scheme::Loop,
-                    &Creases::none(),
-                    AdaptiveOptions::default(),
-                );
+                let mut r = refiner(&mesh, Scheme::Loop, AdaptiveOptions::default().max_level);
                 let stats = r.refine(&&view);
                 (stats.iterations, r.tessellate())
             })
@@ -456,12 +431,7 @@ fn the_same_output_for_one_and_two_threads() {
 fn tessellations_export_to_obj_and_ply_with_levels() {
     let mesh = load("cube");
     let view = random_view(&mesh, 5, 64);
-    let mut r = AdaptiveRefiner::new(
-        &mesh,
-        Scheme::Loop,
-        &Creases::none(),
-        AdaptiveOptions::default(),
-    );
+    let mut r = refiner(&mesh, Scheme::Loop, AdaptiveOptions::default().max_level);
     r.refine(&&view);
     let t = r.tessellate();
     let dir = std::env::temp_dir().join(format!("subtrace-tess-{}", std::process::id()));
@@ -489,15 +459,7 @@ fn back_face_culling_refines_less_and_leaves_no_front_facing_leaf_unrefined() {
         let mesh = load(name);
         let view = random_view(&mesh, 11, 120);
         let plain = {
-            let mut r = AdaptiveRefiner::new(
-                &mesh,
-                Scheme::Loop,
-                &Creases::none(),
-                AdaptiveOptions {
-                    max_level: 6,
-                    ..Default::default()
-                },
-            );
+            let mut r = refiner(&mesh, Scheme::Loop, 6);
             r.refine(&&view);
             r.leaf_count()
         };
