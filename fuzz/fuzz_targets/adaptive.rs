@@ -4,7 +4,8 @@
 use glam::DVec3;
 use libfuzzer_sys::fuzz_target;
 use subtrace_fixtures as fx;
-use subtrace_subdiv::{AdaptiveOptions, AdaptiveRefiner, Creases, PinholeView, Scheme};
+use subtrace_render::{Camera, Projection};
+use subtrace_subdiv::{AdaptiveOptions, AdaptiveRefiner, Creases, Scheme};
 
 fuzz_target!(|data: &[u8]| {
     if data.len() < 12 {
@@ -27,7 +28,10 @@ fuzz_target!(|data: &[u8]| {
     if (target - eye).length() < 1e-3 || (target - eye).normalize().cross(DVec3::Y).length() < 1e-3 {
         return;
     }
-    let view = PinholeView::new(eye, target, DVec3::Y, rng.range(10.0, 120.0), 16 + u32::from(data[11] % 48), 16 + u32::from(data[11] % 32));
+    let projection = Projection::Pinhole { fov_y_deg: rng.range(10.0, 120.0) };
+    let Ok(view) = Camera::new(eye, target, DVec3::Y, projection, 16 + u32::from(data[11] % 48), 16 + u32::from(data[11] % 32)) else {
+        return;
+    };
     let scheme = if data[10] % 2 == 0 { Scheme::Loop } else { Scheme::Butterfly };
     let creases = if data[9] % 3 == 0 { Creases::by_dihedral_angle(&mesh, 30.0) } else { Creases::none() };
     let options = AdaptiveOptions { max_level: 5, max_triangles: 30_000, cull_back_facing: data[11] % 2 == 0 };

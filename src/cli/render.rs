@@ -110,8 +110,15 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
             CliError::bad_input(anyhow!("--save-tessellation: no object is subdivided"))
         })?;
         crate::output::write_atomically(p, |tmp| {
-            tess.write(tmp, "subtrace render tessellation")
-                .map_err(|e| anyhow!("{}: {e}", p.display()))
+            subtrace_mesh::io::write_tessellation(
+                tmp,
+                &tess.positions,
+                &tess.triangles,
+                &tess.levels,
+                &tess.base,
+                "subtrace render tessellation",
+            )
+            .map_err(|e| anyhow!("{}: {e}", p.display()))
         })
         .map_err(CliError::failure)?;
     }

@@ -11,8 +11,8 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
 use subtrace_mesh::{BuildOptions, io};
-use subtrace_render::Bvh;
-use subtrace_subdiv::{Creases, PinholeView, Scheme, refine_uniform};
+use subtrace_render::{Bvh, Camera, Projection};
+use subtrace_subdiv::{Creases, Scheme, refine_uniform};
 
 fn bench(c: &mut Criterion) {
     let soup = io::read_mesh(&subtrace_fixtures::data_meshes_dir().join("bunny.obj")).unwrap();
@@ -24,21 +24,20 @@ fn bench(c: &mut Criterion) {
     let (lo, hi) = mesh.bounding_box().unwrap();
     let centre = (lo + hi) / 2.0;
     let dist = (hi.y - lo.y) / 2.0 / 15f64.to_radians().tan() * 1.05;
-    let view = PinholeView::new(
+    let view = Camera::new(
         centre + DVec3::new(0.0, 0.0, dist),
         centre,
         DVec3::Y,
-        30.0,
+        Projection::Pinhole { fov_y_deg: 30.0 },
         1920,
         1080,
-    );
+    )
+    .unwrap();
     let eye = view.eye.as_vec3();
     let trace_row = |y: u32| {
         (0..1920u32)
             .filter(|&x| {
-                let d = view
-                    .direction(f64::from(x) + 0.5, f64::from(y) + 0.5)
-                    .as_vec3();
+                let d = view.ray(f64::from(x) + 0.5, f64::from(y) + 0.5).1.as_vec3();
                 bvh.closest_hit(eye, d, 0.0, f32::INFINITY).is_some()
             })
             .count()

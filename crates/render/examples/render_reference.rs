@@ -11,7 +11,7 @@ fn main() {
     if let [w, h, dir] = &args[..] {
         let (world, camera) =
             common::blob_scene(w.parse().expect("width"), h.parse().expect("height"));
-        let film = subtrace_render::Scene::new(world).render(&camera);
+        let film = subtrace_render::TracedWorld::new(world).render(&camera);
         for layer in subtrace_render::Layer::ALL {
             let path = std::path::Path::new(dir).join(format!("{}.png", layer.name()));
             film.write_png(&path, layer).expect("writes");
@@ -21,7 +21,7 @@ fn main() {
         return;
     }
     let (world, camera) = common::blob_scene(96, 72);
-    let film = subtrace_render::Scene::new(world).render(&camera);
+    let film = subtrace_render::TracedWorld::new(world).render(&camera);
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/blob.ref.png");
     film.write_png(&path, subtrace_render::Layer::Beauty)
         .expect("writes");

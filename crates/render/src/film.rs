@@ -266,8 +266,8 @@ impl Film {
     ///
     /// # Errors
     ///
-    /// The image crate's error, as text.
-    pub fn write_png(&self, path: &Path, layer: Layer) -> Result<(), String> {
+    /// [`FilmError::Png`] with the image crate's error.
+    pub fn write_png(&self, path: &Path, layer: Layer) -> Result<(), FilmError> {
         image::save_buffer_with_format(
             path,
             &self.rgb8(layer),
@@ -276,7 +276,10 @@ impl Film {
             image::ColorType::Rgb8,
             image::ImageFormat::Png,
         )
-        .map_err(|e| format!("{}: {e}", path.display()))
+        .map_err(|source| FilmError::Png {
+            path: path.to_path_buf(),
+            source,
+        })
     }
 
     /// Writes every layer as f32 channels of one EXR: `R G B` (beauty, linear), `level`,
@@ -285,8 +288,8 @@ impl Film {
     ///
     /// # Errors
     ///
-    /// The exr crate's error, as text.
-    pub fn write_exr(&self, path: &Path) -> Result<(), String> {
+    /// [`FilmError::Exr`] with the exr crate's error.
+    pub fn write_exr(&self, path: &Path) -> Result<(), FilmError> {
         use exr::prelude::*;
         let size = (self.width as usize, self.height as usize);
         let channel = |name: &str, f: &dyn Fn(&PixelValues) -> f32| {
@@ -313,8 +316,32 @@ impl Film {
         Image::from_layer(layer)
             .write()
             .to_file(path)
-            .map_err(|e| format!("{}: {e}", path.display()))
+            .map_err(|source| FilmError::Exr {
+                path: path.to_path_buf(),
+                source,
+            })
     }
+}
+
+/// Why a film could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum FilmError {
+    /// Encoding or writing a PNG failed.
+    #[error("{}: {source}", path.display())]
+    Png {
+        /// The file.
+        path: std::path::PathBuf,
+        /// The image crate's error.
+        source: image::ImageError,
+    },
+    /// Encoding or writing an EXR failed.
+    #[error("{}: {source}", path.display())]
+    Exr {
+        /// The file.
+        path: std::path::PathBuf,
+        /// The exr crate's error.
+        source: exr::error::Error,
+    },
 }
 
 /// A deterministic, well-spread colour for an id.

@@ -2,8 +2,10 @@
 //! cameras that drive adaptive refinement, a BVH with a watertight triangle test, smooth
 //! shading with shadows and mirrors, film layers, PNG and EXR.
 //!
-//! Data flows [`World`] (meshes, materials, lights) → [`Scene`] (with its [`Bvh`]) →
-//! [`Scene::render`] with a [`Camera`] → [`Film`] → PNG per [`Layer`] or one EXR.
+//! Data flows [`World`] (meshes, materials, lights) → [`TracedWorld`] (with its [`Bvh`], in
+//! a local frame) → [`TracedWorld::render`] with a [`Camera`] (the integrator, shading every
+//! hit) → [`Film`] → PNG per [`Layer`] or one EXR. The split is pbrt's: the traced world,
+//! shading, the integrator.
 //!
 //! # The map
 //!
@@ -13,8 +15,10 @@
 //! | [`bvh`] | [`Bvh`]: closest-hit and any-hit queries over a triangle list |
 //! | [`camera`] | [`Camera`]: pinhole and orthographic, pixel samples, the [`subtrace_subdiv::View`] it is |
 //! | [`world`] | [`World`], [`RenderMesh`], [`Material`], [`Light`] |
-//! | [`renderer`] | [`Scene`]: shading, shadows, reflection, parallel tiles, progress |
-//! | [`film`] | [`Film`] and its [`Layer`]s; PNG and EXR output |
+//! | [`traced`] | [`TracedWorld`]: the world's meshes in one BVH, local frame, closest hits as [`SurfaceHit`]s |
+//! | [`shading`] | materials and lights at a hit: Blinn-Phong, shadow rays, mirrors |
+//! | [`integrator`] | a frame in parallel tiles, samples, layers; [`Progress`] reporting |
+//! | [`film`] | [`Film`] and its [`Layer`]s; PNG and EXR output; [`FilmError`] |
 //!
 //! # Example
 //!
@@ -32,12 +36,15 @@
 pub mod bvh;
 pub mod camera;
 pub mod film;
-pub mod renderer;
+pub mod integrator;
+pub mod shading;
+pub mod traced;
 pub mod triangle;
 pub mod world;
 
 pub use bvh::{Bvh, Hit};
 pub use camera::{Camera, CameraError, Projection};
-pub use film::{Film, Layer};
-pub use renderer::Scene;
+pub use film::{Film, FilmError, Layer};
+pub use integrator::{NoProgress, Progress};
+pub use traced::{SurfaceHit, TracedWorld};
 pub use world::{Light, Material, RenderMesh, World};

@@ -5,7 +5,7 @@ mod common;
 
 use glam::DVec3;
 use subtrace_render::film::PixelValues;
-use subtrace_render::{Camera, Film, Layer, Light, Projection, RenderMesh, Scene, World};
+use subtrace_render::{Camera, Film, Layer, Light, Projection, RenderMesh, TracedWorld, World};
 
 #[test]
 fn a_sphere_at_a_known_distance_covers_the_predicted_pixels() {
@@ -16,7 +16,7 @@ fn a_sphere_at_a_known_distance_covers_the_predicted_pixels() {
         meshes: vec![RenderMesh::plain(&p, &s.triangles, 0)],
         ..World::default()
     };
-    let scene = Scene::new(world);
+    let scene = TracedWorld::new(world);
     let (d, fov, size) = (5.0f64, 40.0f64, 400u32);
     let camera = Camera::new(
         DVec3::new(0.0, 0.0, d),
@@ -55,7 +55,7 @@ fn a_cube_over_a_plane_casts_a_shadow_of_the_expected_area() {
         ambient: [0.05; 3],
         ..World::default()
     };
-    let scene = Scene::new(world);
+    let scene = TracedWorld::new(world);
     let (view, px) = (12.0, 240u32);
     let camera = Camera::new(
         DVec3::new(0.0, 10.0, 0.0),
@@ -104,7 +104,7 @@ fn the_blob_scene_matches_its_reference_image() {
     // Tolerance: the mean channel difference below 0.5/255 and no more than 0.5 % of the
     // channels off by more than 2/255 (rounding at shading-normal and shadow edges).
     let (world, camera) = common::blob_scene(96, 72);
-    let film = Scene::new(world).render(&camera);
+    let film = TracedWorld::new(world).render(&camera);
     let got = film.rgb8(Layer::Beauty);
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/blob.ref.png");
     let (w, h, want) = load_png(&path);
@@ -131,7 +131,7 @@ fn the_blob_scene_matches_its_reference_image() {
 fn images_do_not_depend_on_the_thread_count_and_write_as_png_and_exr() {
     let (world, mut camera) = common::blob_scene(48, 36);
     camera.samples = 2;
-    let scene = Scene::new(world);
+    let scene = TracedWorld::new(world);
     let render = |n| {
         rayon::ThreadPoolBuilder::new()
             .num_threads(n)

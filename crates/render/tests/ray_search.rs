@@ -4,11 +4,9 @@
 use glam::{DVec3, Vec3};
 use subtrace_fixtures::{self as fx, data_meshes_dir};
 use subtrace_mesh::{BuildOptions, HalfEdgeMesh, io};
-use subtrace_render::Bvh;
 use subtrace_render::triangle::PreparedRay;
-use subtrace_subdiv::{
-    AdaptiveOptions, AdaptiveRefiner, Creases, PinholeView, Scheme, Tessellation,
-};
+use subtrace_render::{Bvh, Camera, Projection};
+use subtrace_subdiv::{AdaptiveOptions, AdaptiveRefiner, Creases, Scheme, Tessellation};
 
 fn load(name: &str) -> HalfEdgeMesh {
     let soup = io::read_mesh(&data_meshes_dir().join(format!("{name}.obj"))).unwrap();
@@ -31,7 +29,8 @@ fn tessellate(mesh: &HalfEdgeMesh, seed: u64, scheme: Scheme) -> Tessellation {
     } else {
         DVec3::X
     };
-    let view = PinholeView::new(c + 1.2 * d * dir, c, up, 40.0, 96, 72);
+    let projection = Projection::Pinhole { fov_y_deg: 40.0 };
+    let view = Camera::new(c + 1.2 * d * dir, c, up, projection, 96, 72).unwrap();
     let max_level = if mesh.num_faces() > 5000 { 3 } else { 5 };
     let mut r = AdaptiveRefiner::new(
         mesh,

@@ -9,25 +9,27 @@ use std::hint::black_box;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use glam::DVec3;
 use subtrace_mesh::{BuildOptions, HalfEdgeMesh, io};
-use subtrace_subdiv::{AdaptiveOptions, AdaptiveRefiner, Creases, PinholeView, Scheme};
+use subtrace_render::{Camera, Projection};
+use subtrace_subdiv::{AdaptiveOptions, AdaptiveRefiner, Creases, Scheme};
 
 fn bunny() -> HalfEdgeMesh {
     let soup = io::read_mesh(&subtrace_fixtures::data_meshes_dir().join("bunny.obj")).unwrap();
     soup.build(&BuildOptions::default()).unwrap().0
 }
 
-fn view(mesh: &HalfEdgeMesh, w: u32, h: u32, nearer: f64) -> PinholeView {
+fn view(mesh: &HalfEdgeMesh, w: u32, h: u32, nearer: f64) -> Camera {
     let (lo, hi) = mesh.bounding_box().unwrap();
     let centre = (lo + hi) / 2.0;
     let dist = (hi.y - lo.y) / 2.0 / 15f64.to_radians().tan() * 1.05 / nearer;
-    PinholeView::new(
+    Camera::new(
         centre + DVec3::new(0.0, 0.0, dist),
         centre,
         DVec3::Y,
-        30.0,
+        Projection::Pinhole { fov_y_deg: 30.0 },
         w,
         h,
     )
+    .unwrap()
 }
 
 fn bench(c: &mut Criterion) {

@@ -1,12 +1,13 @@
 //! Criterion benchmarks of subtrace-subdiv: uniform Loop of the bunny to level 5 (3.76M
-//! triangles, f64 positions, one thread), its topology and value passes separately, and
-//! the butterfly to level 4. Run: `cargo bench -p subtrace-subdiv`.
+//! triangles, f64 positions, one thread), its last step whole and its value pass alone (the
+//! topology pass, crate-private, is the difference), and the butterfly to level 4. Run:
+//! `cargo bench -p subtrace-subdiv`.
 
 use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use subtrace_mesh::{BuildOptions, HalfEdgeMesh, io};
-use subtrace_subdiv::uniform::{refine_level, refine_topology, subdivide_values};
+use subtrace_subdiv::uniform::{refine_level, subdivide_values};
 use subtrace_subdiv::{Creases, Level, Scheme, refine_uniform};
 
 fn bunny() -> HalfEdgeMesh {
@@ -39,9 +40,6 @@ fn bench_uniform(c: &mut Criterion) {
     g.throughput(Throughput::Elements(n0 << 10));
     g.bench_function("loop_step_4_to_5", |b| {
         b.iter(|| refine_level(black_box(&l4), Scheme::Loop))
-    });
-    g.bench_function("topology_step_4_to_5", |b| {
-        b.iter(|| refine_topology(black_box(&l4.mesh)))
     });
     g.bench_function("values_step_4_to_5", |b| {
         b.iter(|| subdivide_values(black_box(&l4), Scheme::Loop, l4.mesh.positions()))

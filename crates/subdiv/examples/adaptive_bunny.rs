@@ -5,7 +5,9 @@ use std::time::Instant;
 
 use glam::DVec3;
 use subtrace_mesh::{BuildOptions, io};
-use subtrace_subdiv::{AdaptiveOptions, AdaptiveRefiner, Creases, PinholeView, Scheme};
+use subtrace_render::{Camera, Projection};
+use subtrace_subdiv::predicate::angular_size;
+use subtrace_subdiv::{AdaptiveOptions, AdaptiveRefiner, Creases, Scheme};
 
 fn main() {
     let args: Vec<f64> = std::env::args()
@@ -34,14 +36,15 @@ fn main() {
     let centre = (lo + hi) / 2.0;
     // Vertical fov 30°: the bunny's height (about 9.7) fills the frame at this distance.
     let dist = (hi.y - lo.y) / 2.0 / (15f64.to_radians()).tan() * 1.05 / near;
-    let view = PinholeView::new(
+    let view = Camera::new(
         centre + DVec3::new(0.0, 0.0, dist),
         centre,
         DVec3::Y,
-        30.0,
+        Projection::Pinhole { fov_y_deg: 30.0 },
         w,
         h,
-    );
+    )
+    .expect("a valid camera");
     let t0 = Instant::now();
     let cull = std::env::var("CULL").is_ok_and(|v| v == "1");
     let options = AdaptiveOptions {
@@ -128,8 +131,8 @@ fn main() {
     let hier = r.hierarchy();
     let eps = 30f64.to_radians() / f64::from(h);
     let mut hist = [0usize; 8];
-    for tri in hier.tris.iter().filter(|t| t.is_leaf()) {
-        let e = subtrace_subdiv::adaptive::angular_size(hier, tri, view.eye) / eps;
+    for (_, tri) in hier.leaves() {
+        let e = angular_size(hier, tri, view.eye) / eps;
         hist[((e * 4.0) as usize).min(7)] += 1;
     }
     println!("leaves by eps/eps_d in quarters [0,.25) .. [1.75,inf): {hist:?}");

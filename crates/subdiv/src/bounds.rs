@@ -22,8 +22,58 @@
 //!   scheme, not a theorem for every valence; `tests/bounds.rs` checks the volume against
 //!   uniform subdivision five levels deeper on random meshes with extraordinary vertices,
 //!   boundaries and creases.
+//!
+//! [`patch_volume`] makes `B(t)` of a triangle from its corner fans by these rules;
+//! `docs/algorithm.md` ("Bounding volumes") gives the arguments.
 
 use glam::DVec3;
+
+use crate::fan::{Patch, PatchEdge};
+use crate::hierarchy::{Hierarchy, Tri};
+use crate::scheme::Scheme;
+use crate::stencil;
+
+/// `B(t)` of a triangle `tri` of `h` whose corner fans `patch` holds (complete at its
+/// level), by the rule of its scheme (module docs).
+pub fn patch_volume(h: &Hierarchy, tri: &Tri, patch: &mut Patch) -> BoundingVolume {
+    let corners = tri.v.map(|lv| h.pos(lv));
+    match h.scheme {
+        Scheme::Loop => {
+            let points = || {
+                corners.iter().copied().chain(
+                    patch
+                        .fans
+                        .iter()
+                        .flat_map(|f| f.ring.iter().map(|&lv| h.pos(lv))),
+                )
+            };
+            let vol = BoundingVolume::of_points(points()).expect("three corners");
+            match (corners[1] - corners[0])
+                .cross(corners[2] - corners[0])
+                .try_normalize()
+            {
+                Some(n) => vol.with_slab(n, points()),
+                None => vol,
+            }
+        }
+        Scheme::Butterfly => {
+            let mut detail: f64 = 0.0;
+            let mut pts = corners.to_vec();
+            let Patch { fans, masks } = patch;
+            for j in 0..3 {
+                let edge = PatchEdge { h, tri, fans, j };
+                let e: DVec3 = stencil::butterfly_edge_point(&edge, masks);
+                detail = detail.max((e - 0.5 * (corners[j] + corners[(j + 1) % 3])).length());
+                pts.push(e);
+            }
+            // δ* = 2 × the largest detail; the later details sum to at most δ* ρ/(1 − ρ)
+            // with ρ = 1/2 (module docs).
+            BoundingVolume::of_points(pts)
+                .expect("six points")
+                .grown(2.0 * detail)
+        }
+    }
+}
 
 /// A bounding volume: a box, optionally intersected with the slab
 /// `lo ≤ dot(normal, p) ≤ hi`.

@@ -1,7 +1,8 @@
 //! The hierarchy of adaptive subdivision: every base triangle roots a tree of 1-to-4 splits;
 //! vertices have one identity across trees; triangles know their same-level edge
 //! neighbours, so a vertex's fan at a level is walked without hashing. Splits obey the
-//! existence rule (ALGORITHM.md §4) through a recursive closure.
+//! existence rule (`docs/algorithm.md`, "The existence rule"), whose recursive closure lives
+//! in [`crate::local_area`].
 //!
 //! # Storage
 //!
@@ -21,33 +22,33 @@ use glam::DVec3;
 use subtrace_mesh::{HalfEdgeId, HalfEdgeMesh};
 
 use crate::creases::Creases;
-use crate::scheme::{Scheme, VertexNeighbourhood};
+use crate::scheme::Scheme;
 
-/// The absent index.
-pub const NONE: u32 = u32::MAX;
+/// The absent index (crate-private: the public accessors return `Option`).
+pub(crate) const NONE: u32 = u32::MAX;
 
 /// A triangle of the hierarchy.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Tri {
     /// Corners as level-vertex ids, counter-clockwise.
-    pub v: [u32; 3],
+    pub(crate) v: [u32; 3],
     /// Across edge `j` (from corner `j` to `j + 1`): `(neighbour << 2) | its edge index`,
     /// or [`NONE`] (boundary, or the neighbour does not exist at this level yet).
-    pub nbr: [u32; 3],
+    pub(crate) nbr: [u32; 3],
     /// First of the four children, or [`NONE`] for a leaf.
-    pub child: u32,
+    pub(crate) child: u32,
     /// The parent, or [`NONE`] for a base triangle.
-    pub parent: u32,
+    pub(crate) parent: u32,
     /// The base triangle this one descends from.
-    pub base: u32,
+    pub(crate) base: u32,
     /// Splits from the base triangle.
-    pub level: u8,
+    pub(crate) level: u8,
     /// Bit `j`: edge `j` lies on a boundary edge of the input.
-    pub boundary: u8,
+    pub(crate) boundary: u8,
     /// Bit `j`: edge `j` lies on a tagged crease edge of the input.
-    pub crease: u8,
+    pub(crate) crease: u8,
     /// Scratch mark for set membership during a pass (always `false` between passes).
-    pub marked: bool,
+    pub(crate) marked: bool,
 }
 
 impl Tri {
@@ -57,6 +58,36 @@ impl Tri {
         self.child == NONE
     }
 
+    /// Its corners as level-vertex ids, counter-clockwise.
+    #[inline]
+    pub fn corners(&self) -> [u32; 3] {
+        self.v
+    }
+
+    /// The first of its four children (consecutive, canonical layout), if it is split.
+    #[inline]
+    pub fn first_child(&self) -> Option<u32> {
+        (self.child != NONE).then_some(self.child)
+    }
+
+    /// Its parent, or `None` for a base triangle.
+    #[inline]
+    pub fn parent(&self) -> Option<u32> {
+        (self.parent != NONE).then_some(self.parent)
+    }
+
+    /// The base triangle it descends from.
+    #[inline]
+    pub fn base(&self) -> u32 {
+        self.base
+    }
+
+    /// Splits from the base triangle.
+    #[inline]
+    pub fn level(&self) -> u8 {
+        self.level
+    }
+
     /// The neighbour across edge `j` and its edge index there.
     #[inline]
     pub fn neighbour(&self, j: usize) -> Option<(u32, usize)> {
@@ -64,8 +95,9 @@ impl Tri {
         (n != NONE).then_some((n >> 2, (n & 3) as usize))
     }
 
+    /// Whether edge `j` lies on a boundary edge of the input.
     #[inline]
-    fn is_boundary(&self, j: usize) -> bool {
+    pub fn is_boundary(&self, j: usize) -> bool {
         self.boundary & (1 << j) != 0
     }
 
@@ -80,55 +112,51 @@ impl Tri {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LevelVertex {
     /// Its position at this level.
-    pub pos: DVec3,
+    pub(crate) pos: DVec3,
     /// Its identity ([`Vertex`] index).
-    pub vertex: u32,
+    pub(crate) vertex: u32,
     /// The same vertex one level finer, or [`NONE`].
-    pub up: u32,
+    pub(crate) up: u32,
+}
+
+impl LevelVertex {
+    /// Its position at this level.
+    pub fn position(&self) -> DVec3 {
+        self.pos
+    }
+
+    /// Its identity across levels (an index of [`Hierarchy::vertex`]).
+    pub fn vertex(&self) -> u32 {
+        self.vertex
+    }
 }
 
 /// A vertex's identity across levels.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Vertex {
     /// The level it was created at (0 for input vertices).
-    pub level: u8,
+    pub(crate) level: u8,
     /// Its position on the limit surface (Loop), or its position (butterfly).
-    pub limit: DVec3,
+    pub(crate) limit: DVec3,
     /// Its unit normal (Loop: the limit normal; butterfly: filled by the tessellation).
-    pub normal: DVec3,
+    pub(crate) normal: DVec3,
 }
 
-/// A vertex's fan at one level, walked counter-clockwise.
-#[derive(Clone, Debug, Default)]
-pub struct Fan {
-    /// The centre (level-vertex id).
-    pub center: u32,
-    /// The ring neighbours (level-vertex ids), counter-clockwise; on the boundary from one
-    /// boundary neighbour to the other.
-    pub ring: Vec<u32>,
-    /// Whether the edge from the centre to each ring neighbour is a crease.
-    pub crease: Vec<bool>,
-    /// The triangles `(centre, ring[j], ring[j + 1])` with the centre's corner in each.
-    pub tris: Vec<(u32, u8)>,
-    /// Whether the centre is on the boundary.
-    pub boundary: bool,
-}
-
-impl Fan {
-    /// The neighbourhood description for the masks.
-    pub fn neighbourhood(&self, sharp_boundary_corners: bool) -> VertexNeighbourhood {
-        let creases: Vec<usize> = (0..self.ring.len()).filter(|&j| self.crease[j]).collect();
-        VertexNeighbourhood::classify(
-            self.ring.len(),
-            self.boundary,
-            &creases,
-            sharp_boundary_corners,
-        )
+impl Vertex {
+    /// The level it was created at (0 for input vertices).
+    pub fn level(&self) -> u8 {
+        self.level
     }
 
-    /// The ring position of level vertex `lv`.
-    pub fn position_of(&self, lv: u32) -> Option<usize> {
-        self.ring.iter().position(|&r| r == lv)
+    /// Its position on the limit surface (Loop), or its position (butterfly).
+    pub fn limit(&self) -> DVec3 {
+        self.limit
+    }
+
+    /// Its unit limit normal (Loop); zero for the butterfly, whose normals the tessellation
+    /// makes.
+    pub fn normal(&self) -> DVec3 {
+        self.normal
     }
 }
 
@@ -164,15 +192,15 @@ pub enum HierarchyError {
 #[derive(Clone, Debug)]
 pub struct Hierarchy {
     /// The scheme.
-    pub scheme: Scheme,
+    pub(crate) scheme: Scheme,
     /// Whether boundary vertices of valence 2 are corners.
-    pub sharp_boundary_corners: bool,
+    pub(crate) sharp_boundary_corners: bool,
     /// All triangles; the base triangles first, in input face order.
-    pub tris: Vec<Tri>,
+    pub(crate) tris: Vec<Tri>,
     /// All level vertices; the base vertices first, in input order.
-    pub level_vertices: Vec<LevelVertex>,
+    pub(crate) level_vertices: Vec<LevelVertex>,
     /// All vertex identities; the input vertices first.
-    pub vertices: Vec<Vertex>,
+    pub(crate) vertices: Vec<Vertex>,
 }
 
 #[inline]
@@ -243,25 +271,92 @@ impl Hierarchy {
         }
     }
 
+    /// The scheme.
+    pub fn scheme(&self) -> Scheme {
+        self.scheme
+    }
+
+    /// The number of triangles, leaves and split ones, of every level.
+    pub fn num_tris(&self) -> usize {
+        self.tris.len()
+    }
+
+    /// Triangle `t`, if it exists.
+    pub fn tri(&self, t: u32) -> Option<&Tri> {
+        self.tris.get(t as usize)
+    }
+
+    /// Every triangle with its id, the base triangles first.
+    pub fn tris(&self) -> impl Iterator<Item = (u32, &Tri)> {
+        self.tris.iter().enumerate().map(|(t, tri)| (t as u32, tri))
+    }
+
+    /// The leaves with their ids.
+    pub fn leaves(&self) -> impl Iterator<Item = (u32, &Tri)> {
+        self.tris().filter(|(_, tri)| tri.is_leaf())
+    }
+
+    /// Level vertex `lv`, if it exists.
+    pub fn level_vertex(&self, lv: u32) -> Option<&LevelVertex> {
+        self.level_vertices.get(lv as usize)
+    }
+
+    /// The number of level vertices.
+    pub fn num_level_vertices(&self) -> usize {
+        self.level_vertices.len()
+    }
+
+    /// The position of level vertex `lv` at its level, if it exists.
+    pub fn position(&self, lv: u32) -> Option<DVec3> {
+        self.level_vertices.get(lv as usize).map(|l| l.pos)
+    }
+
+    /// Vertex identity `v`, if it exists.
+    pub fn vertex(&self, v: u32) -> Option<&Vertex> {
+        self.vertices.get(v as usize)
+    }
+
+    /// The number of vertex identities.
+    pub fn num_vertices(&self) -> usize {
+        self.vertices.len()
+    }
+
+    /// The identity of level vertex `lv` (crate-internal: `lv` must exist).
+    #[inline]
+    pub(crate) fn identity(&self, lv: u32) -> &Vertex {
+        &self.vertices[self.level_vertices[lv as usize].vertex as usize]
+    }
+
+    /// Bytes held by the hierarchy's arrays.
+    pub fn bytes(&self) -> usize {
+        self.tris.capacity() * size_of::<Tri>()
+            + self.level_vertices.capacity() * size_of::<LevelVertex>()
+            + self.vertices.capacity() * size_of::<Vertex>()
+    }
+
     /// The number of base triangles.
     pub fn base_count(&self) -> usize {
         self.tris.iter().take_while(|t| t.level == 0).count()
     }
 
-    /// The position of level vertex `lv`.
+    /// The position of level vertex `lv` (crate-internal: `lv` must exist).
     #[inline]
-    pub fn pos(&self, lv: u32) -> DVec3 {
+    pub(crate) fn pos(&self, lv: u32) -> DVec3 {
         self.level_vertices[lv as usize].pos
     }
 
-    /// Walks the fan of corner `corner` of triangle `t` at `t`'s level into `fan`. Returns
-    /// `false` (leaving `fan` partial) if a triangle of the fan does not exist at this level.
-    pub fn fan(&self, t: u32, corner: usize, fan: &mut Fan) -> bool {
-        fan.ring.clear();
-        fan.crease.clear();
-        fan.tris.clear();
-        fan.center = self.tris[t as usize].v[corner];
-        fan.boundary = false;
+    /// Walks the fan of corner `corner` of triangle `t` at `t`'s level counter-clockwise,
+    /// calling `visit(triangle, corner)` for each of its triangles in order (from the
+    /// boundary on the boundary). Returns whether the centre is on the boundary, or `None`
+    /// if a triangle of the fan does not exist at this level (after visiting some).
+    /// [`crate::fan::Fan::gather`] builds the ring from it.
+    pub(crate) fn walk_fan(
+        &self,
+        t: u32,
+        corner: usize,
+        mut visit: impl FnMut(u32, usize),
+    ) -> Option<bool> {
+        let mut boundary = false;
         // Rotate clockwise (across the outgoing edge) to the boundary, or all the way round.
         let (mut ct, mut ci) = (t, corner);
         loop {
@@ -276,40 +371,34 @@ impl Hierarchy {
                     ci = ni;
                 }
                 None if tri.is_boundary(ci) => {
-                    fan.boundary = true;
+                    boundary = true;
                     break;
                 }
-                None => return false,
+                None => return None,
             }
         }
         // Sweep counter-clockwise (across the incoming edge).
         let (st, si) = (ct, ci);
+        let mut count = 0usize;
         loop {
             let tri = &self.tris[ct as usize];
-            fan.ring.push(tri.v[next3(ci)]);
-            fan.crease.push(tri.is_crease(ci));
-            fan.tris.push((ct, ci as u8));
+            visit(ct, ci);
+            count += 1;
             let incoming = prev3(ci);
             match tri.neighbour(incoming) {
                 Some((n, j)) => {
                     if (n, j) == (st, si) {
-                        return true; // closed the loop
+                        return Some(boundary); // closed the loop
                     }
                     ct = n;
                     ci = j;
-                    if fan.tris.len() > 1 << 16 {
-                        return false; // defensive: a broken link would loop forever
+                    if count > 1 << 16 {
+                        return None; // defensive: a broken link would loop forever
                     }
                 }
-                None if tri.is_boundary(incoming) => {
-                    if !fan.boundary {
-                        return false; // inconsistent flags
-                    }
-                    fan.ring.push(tri.v[incoming]);
-                    fan.crease.push(true);
-                    return true;
-                }
-                None => return false,
+                // Consistent flags: a fan that ends on a boundary edge started on one.
+                None if tri.is_boundary(incoming) && boundary => return Some(true),
+                None => return None,
             }
         }
     }
@@ -317,9 +406,10 @@ impl Hierarchy {
     /// The level vertex of `lv` one level finer, if created.
     #[inline]
     pub fn up(&self, lv: u32) -> Option<u32> {
-        let u = self.level_vertices[lv as usize].up;
+        let u = self.level_vertices.get(lv as usize)?.up;
         (u != NONE).then_some(u)
     }
+
 
     /// Links `t`'s new children with the children of its split neighbours and with each
     /// other, and sets their boundary and crease bits. Children must already be pushed.
@@ -359,49 +449,6 @@ impl Hierarchy {
         (nc != NONE).then(|| self.tris[(nc + 3) as usize].v[jn])
     }
 
-    /// The level-`k − 1` triangles that must be split before leaf `t` (level `k`) may be:
-    /// those containing a level-`k` triangle that shares a vertex with `t` and does not exist
-    /// yet. Empty when `t`'s fans are complete.
-    pub fn missing_for(&self, t: u32, out: &mut Vec<u32>, fan: &mut Fan) {
-        out.clear();
-        let tri = self.tris[t as usize];
-        if tri.parent == NONE {
-            return;
-        }
-        let p = tri.parent;
-        let index = t - self.tris[p as usize].child;
-        for corner in 0..3 {
-            if self.fan(t, corner, fan) {
-                continue;
-            }
-            if index < 3 && corner == index as usize {
-                // An even vertex: parent's corner `index`. Every leaf of its fan at the
-                // parent's level must be split.
-                let complete = self.fan(p, corner, fan);
-                debug_assert!(complete, "the parent's fan exists by the existence rule");
-                for &(q, _) in &fan.tris {
-                    if self.tris[q as usize].is_leaf() {
-                        out.push(q);
-                    }
-                }
-            } else {
-                // An edge point of the parent: the neighbour across that edge must be split.
-                let j = match (index, corner) {
-                    (0, 1) | (1, 0) | (3, 0) => 0,
-                    (1, 2) | (2, 1) | (3, 1) => 1,
-                    _ => 2,
-                };
-                if let Some((q, _)) = self.tris[p as usize].neighbour(j)
-                    && self.tris[q as usize].is_leaf()
-                {
-                    out.push(q);
-                }
-            }
-        }
-        out.sort_unstable();
-        out.dedup();
-    }
-
     /// The canonical index of `t` in uniform subdivision of its level: `4 f + i` for child
     /// `i` of the triangle with index `f` one level coarser.
     pub fn canonical_index(&self, t: u32) -> u64 {
@@ -422,7 +469,6 @@ impl Hierarchy {
     ///
     /// The first broken invariant.
     pub fn validate(&self) -> Result<(), HierarchyError> {
-        let mut fan = Fan::default();
         for (i, t) in self.tris.iter().enumerate() {
             let ti = i as u32;
             for j in 0..3 {
@@ -451,7 +497,7 @@ impl Hierarchy {
                     return Err(HierarchyError::BadChildren { tri: ti });
                 }
                 for corner in 0..3 {
-                    if !self.fan(ti, corner, &mut fan) {
+                    if self.walk_fan(ti, corner, |_, _| {}).is_none() {
                         return Err(HierarchyError::ExistenceRule {
                             tri: ti,
                             why: "a vertex neighbour is missing at its level",

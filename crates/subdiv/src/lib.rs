@@ -4,19 +4,31 @@
 //!
 //! # The map
 //!
+//! Uniform refinement: mesh → [`refine_uniform`] → [`UniformSubdivision`] → limit positions
+//! and normals, or a [`Tessellation`]. Adaptive refinement, one frame: mesh →
+//! [`AdaptiveRefiner::new`] (the level-0 [`Hierarchy`]) → [`AdaptiveRefiner::refine`] with a
+//! [`View`] (passes of `T^{k+1} = F(Q(T^k))`) → [`AdaptiveRefiner::tessellate`]. The method
+//! and its notation are in `docs/algorithm.md`; every concept there has a module here.
+//!
 //! | module | owns |
 //! |---|---|
 //! | [`scheme`] | the schemes' rules as pure mask functions over neighbourhood descriptions ([`scheme::loop_scheme`], [`scheme::butterfly_scheme`]) |
-//! | [`star`] | gathering a vertex's ordered ring and crease flags from a mesh: where mesh meets mask |
+//! | [`neighbourhood`] | the traits through which masks read a 1-ring, from a half-edge star or a hierarchy fan |
+//! | [`stencil`] | the one stencil path: masks applied over those traits, for uniform and adaptive refinement alike |
+//! | `star` (private) | a half-edge mesh's vertices and edges as neighbourhoods |
+//! | `fan` (private) | the hierarchy's fans and patches as neighbourhoods |
 //! | [`creases`] | tagged sharp edges; the dihedral-angle helper |
 //! | [`attribute`] | the [`Attribute`] trait: positions, colours, UVs interpolated by masks |
+//! | [`level`] | [`Level`]: one level's mesh and creases |
 //! | [`uniform`] | [`refine_uniform`]: topology by index arithmetic, values by masks, canonical numbering |
-//! | [`limit`] | Loop limit positions and normals; Gouraud normals for the butterfly |
-//! | [`view`] | the [`View`] trait the renderer implements: eye, `ε_d`, the frame's rays as a set |
-//! | [`bounds`] | bounding volumes `B(t)` and their derivation per scheme |
-//! | [`hierarchy`] | the adaptive hierarchy: triangles, level vertices, vertex identities, fans, the existence rule, `validate()` |
-//! | [`patch`] | stencils on the hierarchy: new positions, limits, normals, `B(t)` from a triangle's corner fans |
-//! | [`adaptive`] | [`AdaptiveRefiner`]: `T^{k+1} = F(Q(T^k))` with `P`, `D`, closure, budgets, statistics |
+//! | [`limit`] | limit positions and normals (of a level, of hierarchy vertices); Gouraud normals |
+//! | [`view`] | the [`View`] trait a camera implements: eye, `ε_d`, the frame's rays as a set |
+//! | [`bounds`] | bounding volumes `B(t)` and their rule per scheme |
+//! | [`hierarchy`] | the adaptive hierarchy: triangles of mixed levels, level vertices, vertex identities, links, `validate()` |
+//! | [`predicate`] | `P`: angular size, ray subsets, leaf volumes, back-face culling |
+//! | `local_area` (private) | `D(t)` and the existence rule's recursive closure |
+//! | `split` (private) | the split of one leaf |
+//! | [`adaptive`] | [`AdaptiveRefiner`]: the passes, their options and statistics |
 //! | [`tessellation`] | [`Tessellation`]: watertight triangles at limit positions with normals, levels, base ids |
 //!
 //! # Example
@@ -42,11 +54,17 @@ pub mod adaptive;
 pub mod attribute;
 pub mod bounds;
 pub mod creases;
+mod fan;
 pub mod hierarchy;
+pub mod level;
 pub mod limit;
-pub mod patch;
+mod local_area;
+pub mod neighbourhood;
+pub mod predicate;
 pub mod scheme;
-pub mod star;
+mod split;
+mod star;
+pub mod stencil;
 pub mod tessellation;
 pub mod uniform;
 pub mod view;
@@ -54,7 +72,9 @@ pub mod view;
 pub use adaptive::{AdaptiveOptions, AdaptiveRefiner, IterationStats, RefineStats, StopReason};
 pub use attribute::Attribute;
 pub use creases::Creases;
+pub use hierarchy::Hierarchy;
+pub use level::Level;
 pub use scheme::Scheme;
 pub use tessellation::Tessellation;
-pub use uniform::{Level, UniformSubdivision, refine_uniform};
-pub use view::{AllRays, EverythingView, PinholeView, RaySet, View};
+pub use uniform::{UniformSubdivision, refine_uniform};
+pub use view::{AllRays, EverythingView, RaySet, View};

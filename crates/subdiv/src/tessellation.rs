@@ -2,12 +2,10 @@
 //! (one position per vertex, whatever level uses it), one normal per vertex, and every leaf
 //! with a finer edge neighbour triangulated through the hanging vertices on its edges
 //! (1 hanging vertex: 2 triangles, 2: 3, 3: 4). Each output triangle knows its level and
-//! its base triangle.
-
-use std::path::Path;
+//! its base triangle. `subtrace_mesh::io::write_tessellation` writes one (its levels and base
+//! triangles as face properties).
 
 use glam::DVec3;
-use subtrace_mesh::io::{self, FaceProperty};
 
 use crate::hierarchy::{Hierarchy, NONE};
 use crate::limit::gouraud_normals_of;
@@ -96,28 +94,6 @@ impl Tessellation {
             out.normals = gouraud_normals_of(&out.positions, &out.triangles);
         }
         out
-    }
-
-    /// Writes the tessellation as OBJ or binary PLY (by extension); PLY carries the per-face
-    /// `level` and `base` properties.
-    ///
-    /// # Errors
-    ///
-    /// As [`io::write_mesh`].
-    pub fn write(&self, path: &Path, comment: &str) -> std::io::Result<()> {
-        let levels: Vec<i32> = self.levels.iter().map(|&l| i32::from(l)).collect();
-        let base: Vec<i32> = self.base.iter().map(|&b| b as i32).collect();
-        let props = [
-            FaceProperty {
-                name: "level",
-                values: &levels,
-            },
-            FaceProperty {
-                name: "base",
-                values: &base,
-            },
-        ];
-        io::write_mesh(path, &self.positions, &self.triangles, &props, comment)
     }
 
     /// Edges used by other than exactly two triangles, and edges used twice in the same

@@ -11,24 +11,16 @@
 //! `4f .. 4f + 3`: `(a, ab, ca)`, `(ab, b, bc)`, `(ca, bc, c)`, `(ab, bc, ca)`.
 
 use glam::DVec3;
-use subtrace_mesh::{HalfEdgeId, HalfEdgeMesh, VertexId};
+use subtrace_mesh::{HalfEdgeId, HalfEdgeMesh};
 
 use crate::attribute::Attribute;
 use crate::creases::Creases;
+use crate::level::Level;
 use crate::limit;
-use crate::scheme::butterfly_scheme::{self, ButterflyEdge, ButterflyMask, End};
-use crate::scheme::loop_scheme;
-use crate::scheme::{Scheme, VertexKind, VertexNeighbourhood};
-use crate::star::{Star, ValenceTable, ring_sum};
-
-/// One level of a refinement: its mesh (with positions) and its tagged creases.
-#[derive(Clone, Debug)]
-pub struct Level {
-    /// The mesh of this level.
-    pub mesh: HalfEdgeMesh,
-    /// Tagged crease edges of this level (boundary edges are creases implicitly).
-    pub creases: Creases,
-}
+use crate::scheme::{Scheme, VertexNeighbourhood};
+use crate::star::{MeshEdge, SmoothVertex, Star, StarVertex};
+use crate::stencil::{self, ButterflyMasks};
+use crate::tessellation::Tessellation;
 
 /// The result of [`refine_uniform`]: every level from the base mesh to the finest.
 #[derive(Clone, Debug)]
@@ -133,12 +125,29 @@ impl UniformSubdivision {
             Scheme::Butterfly => limit::gouraud_normals(&level.mesh),
         }
     }
+
+    /// The finest level as a tessellation ready to trace: limit positions and normals, every
+    /// triangle at the finest level, and the base triangle each descends from (canonical
+    /// numbering: face `f` of level `k` descends from base face `f >> 2k`).
+    pub fn tessellation(&self) -> Tessellation {
+        let fine = &self.finest().mesh;
+        let levels = self.levels.len() - 1;
+        Tessellation {
+            positions: self.limit_positions(),
+            normals: self.normals(),
+            triangles: fine.triangles().collect(),
+            levels: vec![levels as u8; fine.num_faces()],
+            base: (0..fine.num_faces() as u64)
+                .map(|f| (f >> (2 * levels)) as u32)
+                .collect(),
+        }
+    }
 }
 
 /// First and second child half-edge of parent half-edge `3f + j` (from its origin to the
 /// edge point, and from the edge point on), in the canonical child face layout.
 #[inline]
-pub fn child_halves(h: usize) -> (usize, usize) {
+pub(crate) fn child_halves(h: usize) -> (usize, usize) {
     const FIRST: [usize; 3] = [0, 4, 8];
     const SECOND: [usize; 3] = [3, 7, 2];
     let (f, j) = (h / 3, h % 3);
@@ -148,22 +157,22 @@ pub fn child_halves(h: usize) -> (usize, usize) {
 /// The child connectivity of one 1-to-4 split of every face, every array of
 /// [`HalfEdgeMesh::from_parts`], numbered canonically (module docs).
 #[derive(Clone, Debug)]
-pub struct ChildTopology {
+pub(crate) struct ChildTopology {
     /// Origin of every child half-edge.
-    pub corners: Vec<u32>,
+    pub(crate) corners: Vec<u32>,
     /// Twin of every child half-edge ([`HalfEdgeMesh::NO_TWIN`] on the boundary).
-    pub twins: Vec<u32>,
+    pub(crate) twins: Vec<u32>,
     /// One outgoing half-edge per child vertex.
-    pub outgoing: Vec<u32>,
+    outgoing: Vec<u32>,
     /// Edge of every child half-edge.
-    pub edge_of: Vec<u32>,
+    edge_of: Vec<u32>,
     /// Representative half-edge of every child edge, in `(min, max)` order.
-    pub edges: Vec<u32>,
+    edges: Vec<u32>,
 }
 
 impl ChildTopology {
     /// The child mesh with these arrays and `positions`.
-    pub fn into_mesh(self, positions: Vec<DVec3>) -> HalfEdgeMesh {
+    pub(crate) fn into_mesh(self, positions: Vec<DVec3>) -> HalfEdgeMesh {
         HalfEdgeMesh::from_parts(
             positions,
             self.corners,
@@ -181,7 +190,7 @@ impl ChildTopology {
 /// The child's edges in `(min, max)` order are: first, for every even vertex `v` in order,
 /// the halves `(v, V + e)` of the parent edges `e` at `v`, by `e`; then the interior edges
 /// `(V + e, V + e')` of the child faces, by `(e, e')`.
-pub fn refine_topology(parent: &HalfEdgeMesh) -> ChildTopology {
+pub(crate) fn refine_topology(parent: &HalfEdgeMesh) -> ChildTopology {
     let nv = parent.num_vertices();
     let ne = parent.num_edges();
     let nf = parent.num_faces();
@@ -329,7 +338,7 @@ pub fn refine_topology(parent: &HalfEdgeMesh) -> ChildTopology {
 }
 
 /// Tagged creases of the child: both halves of every tagged parent edge.
-pub fn child_creases(parent: &Level, child: &HalfEdgeMesh) -> Creases {
+fn child_creases(parent: &Level, child: &HalfEdgeMesh) -> Creases {
     if parent.creases.is_empty() {
         return parent.creases.clone();
     }
@@ -369,136 +378,57 @@ pub fn subdivide_values<A: Attribute>(parent: &Level, scheme: Scheme, values: &[
 fn loop_even<A: Attribute>(parent: &Level, values: &[A], out: &mut Vec<A>) {
     let mesh = &parent.mesh;
     let no_tags = parent.creases.is_empty();
-    let mut betas = ValenceTable::new(loop_scheme::beta);
     let mut star = Star::default();
-    let mut ring_values: Vec<A> = Vec::new();
+    let mut scratch: Vec<A> = Vec::new();
     for v in mesh.vertices() {
-        if no_tags && !mesh.is_boundary_vertex(v) {
-            // Fast path: smooth interior vertex, (1 − nβ) v + β Σ v_j.
-            let (sum, n) = ring_sum(mesh, v, values);
-            let b = betas.get(n);
-            out.push(
-                A::zero()
-                    .add_scaled(values[v.idx()], 1.0 - n as f64 * b)
-                    .add_scaled(sum, b),
-            );
-            continue;
-        }
-        star.gather(mesh, &parent.creases, v);
-        if star.ring.is_empty() {
-            out.push(values[v.idx()]);
-            continue;
-        }
-        let mask = loop_scheme::vertex_point(&star.neighbourhood());
-        ring_values.clear();
-        ring_values.extend(star.ring.iter().map(|r| values[r.idx()]));
-        out.push(mask.apply(values[v.idx()], &ring_values));
+        let point = if no_tags && !mesh.is_boundary_vertex(v) {
+            stencil::vertex_point(Scheme::Loop, &SmoothVertex { mesh, v, values }, &mut scratch)
+        } else {
+            star.gather(mesh, &parent.creases, v);
+            let n = StarVertex {
+                star: &star,
+                v,
+                values,
+            };
+            stencil::vertex_point(Scheme::Loop, &n, &mut scratch)
+        };
+        out.push(point);
     }
 }
 
 fn loop_odd<A: Attribute>(parent: &Level, values: &[A], out: &mut Vec<A>) {
     let mesh = &parent.mesh;
-    let smooth = loop_scheme::edge_point(false);
-    let crease = loop_scheme::edge_point(true);
     for e in mesh.edges() {
-        let h = mesh.edge_half_edge(e);
-        let (a, b) = (values[mesh.origin(h).idx()], values[mesh.dest(h).idx()]);
-        let twin = mesh.twin(h);
-        match twin {
-            Some(t) if !parent.creases.is_tagged(e) => {
-                let c = values[mesh.origin(mesh.prev(h)).idx()];
-                let d = values[mesh.origin(mesh.prev(t)).idx()];
-                out.push(
-                    A::zero()
-                        .add_scaled(a, smooth.ends)
-                        .add_scaled(b, smooth.ends)
-                        .add_scaled(c, smooth.opposite)
-                        .add_scaled(d, smooth.opposite),
-                );
-            }
-            _ => out.push(
-                A::zero()
-                    .add_scaled(a, crease.ends)
-                    .add_scaled(b, crease.ends),
-            ),
-        }
+        out.push(stencil::loop_edge_point(&MeshEdge {
+            mesh,
+            creases: &parent.creases,
+            h: mesh.edge_half_edge(e),
+            values,
+            descriptions: None,
+        }));
     }
 }
 
 fn butterfly_odd<A: Attribute>(parent: &Level, values: &[A], out: &mut Vec<A>) {
     let mesh = &parent.mesh;
     let mut star = Star::default();
-    let nbs: Vec<VertexNeighbourhood> = mesh
+    let descriptions: Vec<VertexNeighbourhood> = mesh
         .vertices()
         .map(|v| {
             star.gather(mesh, &parent.creases, v);
             star.neighbourhood()
         })
         .collect();
-    let end = |v: VertexId| {
-        let nb = &nbs[v.idx()];
-        End {
-            valence: nb.valence,
-            smooth: !nb.boundary && nb.kind == VertexKind::Smooth,
-        }
-    };
-    let mut cache: std::collections::HashMap<ButterflyEdge, ButterflyMask> = Default::default();
+    let mut masks = ButterflyMasks::default();
     for e in mesh.edges() {
-        let h = mesh.edge_half_edge(e);
-        let (va, vb) = (mesh.origin(h), mesh.dest(h));
-        let is_crease = parent.creases.is_crease(mesh, e);
-        let (edge, outer) = if is_crease {
-            star.gather(mesh, &parent.creases, va);
-            let oa = nbs[va.idx()].kind.other_crease_neighbour(&star.ring, vb);
-            star.gather(mesh, &parent.creases, vb);
-            let ob = nbs[vb.idx()].kind.other_crease_neighbour(&star.ring, va);
-            (
-                ButterflyEdge::Crease {
-                    a_continues: oa.is_some(),
-                    b_continues: ob.is_some(),
-                },
-                (oa, ob),
-            )
-        } else {
-            (
-                ButterflyEdge::Interior {
-                    a: end(va),
-                    b: end(vb),
-                },
-                (None, None),
-            )
+        let edge = MeshEdge {
+            mesh,
+            creases: &parent.creases,
+            h: mesh.edge_half_edge(e),
+            values,
+            descriptions: Some(&descriptions),
         };
-        let mask = cache
-            .entry(edge)
-            .or_insert_with(|| butterfly_scheme::edge_point(&edge));
-        let mut acc = A::zero()
-            .add_scaled(values[va.idx()], mask.a)
-            .add_scaled(values[vb.idx()], mask.b);
-        if let Some(t) = mesh.twin(h) {
-            if mask.c != 0.0 {
-                acc = acc.add_scaled(values[mesh.origin(mesh.prev(h)).idx()], mask.c);
-            }
-            if mask.d != 0.0 {
-                acc = acc.add_scaled(values[mesh.origin(mesh.prev(t)).idx()], mask.d);
-            }
-            if !mask.a_ring.is_empty() {
-                for (g, w) in mesh.outgoing_ccw_from(h).zip(&mask.a_ring) {
-                    acc = acc.add_scaled(values[mesh.dest(g).idx()], *w);
-                }
-            }
-            if !mask.b_ring.is_empty() {
-                for (g, w) in mesh.outgoing_ccw_from(t).zip(&mask.b_ring) {
-                    acc = acc.add_scaled(values[mesh.dest(g).idx()], *w);
-                }
-            }
-        }
-        if let Some(oa) = outer.0 {
-            acc = acc.add_scaled(values[oa.idx()], mask.a_outer);
-        }
-        if let Some(ob) = outer.1 {
-            acc = acc.add_scaled(values[ob.idx()], mask.b_outer);
-        }
-        out.push(acc);
+        out.push(stencil::butterfly_edge_point(&edge, &mut masks));
     }
 }
 

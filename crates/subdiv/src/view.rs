@@ -1,8 +1,9 @@
 //! What refinement needs of the camera: the eye, the angular resolution `ε_d`, and the
 //! frame's rays as a set that answers "does any ray of this set hit this volume" and hands
 //! a child the subset that hits its volume, so refinement costs about rays × depth, not
-//! rays × triangles. The renderer implements [`View`]; [`PinholeView`] and [`AllRays`] are
-//! simple ones for tests and tools.
+//! rays × triangles. The renderer's cameras implement [`View`] (with [`restrict_rect`] for
+//! their pixel rectangles); [`EverythingView`] and [`AllRays`] are simple ones for tests
+//! and tools.
 
 use glam::DVec3;
 
@@ -57,103 +58,6 @@ impl View for EverythingView {
     }
     fn rays(&self) -> AllRays {
         AllRays
-    }
-}
-
-/// A pinhole camera with one ray through each pixel centre.
-#[derive(Clone, Debug, PartialEq)]
-pub struct PinholeView {
-    /// The eye.
-    pub eye: DVec3,
-    forward: DVec3,
-    right: DVec3,
-    up: DVec3,
-    /// Image width in pixels.
-    pub width: u32,
-    /// Image height in pixels.
-    pub height: u32,
-    tan_half: f64,
-    /// `ε_d` multiplier on the pixel angle.
-    pub tolerance: f64,
-}
-
-impl PinholeView {
-    /// A camera at `eye` looking at `target` with `up`, vertical field of view
-    /// `fov_y_deg` degrees, `width × height` pixels, tolerance 1.
-    ///
-    /// # Panics
-    ///
-    /// If the image is empty, the field of view not in `(0, 180)`, or `up` parallel to the
-    /// view direction.
-    pub fn new(
-        eye: DVec3,
-        target: DVec3,
-        up: DVec3,
-        fov_y_deg: f64,
-        width: u32,
-        height: u32,
-    ) -> Self {
-        assert!(width > 0 && height > 0, "empty image");
-        assert!(fov_y_deg > 0.0 && fov_y_deg < 180.0, "field of view");
-        let forward = (target - eye).normalize();
-        let right = forward
-            .cross(up)
-            .try_normalize()
-            .expect("up is not parallel to the view");
-        let up = right.cross(forward);
-        Self {
-            eye,
-            forward,
-            right,
-            up,
-            width,
-            height,
-            tan_half: (fov_y_deg.to_radians() / 2.0).tan(),
-            tolerance: 1.0,
-        }
-    }
-
-    /// The unit direction of the ray through pixel `(x, y)` (continuous pixel coordinates,
-    /// `y` down).
-    pub fn direction(&self, x: f64, y: f64) -> DVec3 {
-        let (w, h) = (f64::from(self.width), f64::from(self.height));
-        let sx = (2.0 * x / w - 1.0) * self.tan_half * w / h;
-        let sy = (1.0 - 2.0 * y / h) * self.tan_half;
-        (self.forward + sx * self.right + sy * self.up).normalize()
-    }
-
-    /// The continuous pixel coordinates of `p`, if it is in front of the eye.
-    pub fn project(&self, p: DVec3) -> Option<(f64, f64)> {
-        let d = p - self.eye;
-        let z = d.dot(self.forward);
-        if z <= 1e-12 * d.length().max(1e-300) {
-            return None;
-        }
-        let (w, h) = (f64::from(self.width), f64::from(self.height));
-        let sx = d.dot(self.right) / (z * self.tan_half * w / h);
-        let sy = d.dot(self.up) / (z * self.tan_half);
-        Some(((sx + 1.0) * w / 2.0, (1.0 - sy) * h / 2.0))
-    }
-}
-
-/// A rectangle of pixels `[x0, x1) × [y0, y1)` of a [`PinholeView`]: the rays through
-/// their centres.
-#[derive(Clone, Copy, Debug)]
-pub struct PixelRect<'a> {
-    view: &'a PinholeView,
-    /// The pixels.
-    pub rect: Rect,
-}
-
-impl PixelRect<'_> {
-    /// The number of rays.
-    pub fn len(&self) -> usize {
-        self.rect.len()
-    }
-
-    /// Whether the rectangle is empty.
-    pub fn is_empty(&self) -> bool {
-        self.rect.len() == 0
     }
 }
 
@@ -253,81 +157,4 @@ pub fn restrict_rect(
     (r.y0..r.y1)
         .any(|y| (r.x0..r.x1).any(|x| hits(x, y)))
         .then_some(r)
-}
-
-impl RaySet for PixelRect<'_> {
-    fn restrict(&self, volume: &BoundingVolume) -> Option<Self> {
-        let v = self.view;
-        let rect = restrict_rect(
-            self.rect,
-            volume,
-            v.eye,
-            v.forward,
-            true,
-            |p| v.project(p),
-            |x, y| {
-                let d = v.direction(f64::from(x) + 0.5, f64::from(y) + 0.5);
-                volume.ray_interval(v.eye, d, f64::INFINITY).is_some()
-            },
-        )?;
-        Some(PixelRect { view: v, rect })
-    }
-}
-
-/// [`PinholeView`] as a [`View`] (borrowed, so its ray sets can refer to it).
-impl<'a> View for &'a PinholeView {
-    type Rays = PixelRect<'a>;
-    fn eye(&self) -> DVec3 {
-        self.eye
-    }
-    fn angular_resolution(&self) -> f64 {
-        2.0 * self.tan_half.atan() / f64::from(self.height) * self.tolerance
-    }
-    fn rays(&self) -> PixelRect<'a> {
-        PixelRect {
-            view: self,
-            rect: Rect::full(self.width, self.height),
-        }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn projection_round_trips_and_rects_find_their_boxes() {
-        let v = PinholeView::new(
-            DVec3::new(0.0, 0.0, 5.0),
-            DVec3::ZERO,
-            DVec3::Y,
-            40.0,
-            64,
-            48,
-        );
-        for (x, y) in [(0.5, 0.5), (32.0, 24.0), (63.5, 10.25)] {
-            let p = v.eye + 3.0 * v.direction(x, y);
-            let (px, py) = v.project(p).unwrap();
-            assert!((px - x).abs() < 1e-9 && (py - y).abs() < 1e-9);
-        }
-        let view = &v;
-        let all = view.rays();
-        let small = BoundingVolume::of_points([DVec3::splat(-0.05), DVec3::splat(0.05)]).unwrap();
-        let r = all.restrict(&small).expect("the centre box is seen");
-        assert!(r.len() < 16 && r.rect.x0 <= 32 && r.rect.x1 >= 32, "{r:?}");
-        let behind =
-            BoundingVolume::of_points([DVec3::new(0.0, 0.0, 6.0), DVec3::new(0.1, 0.1, 6.1)])
-                .unwrap();
-        assert!(all.restrict(&behind).is_none());
-        let off =
-            BoundingVolume::of_points([DVec3::new(10.0, 0.0, 0.0), DVec3::new(10.1, 0.1, 0.1)])
-                .unwrap();
-        assert!(all.restrict(&off).is_none());
-        // A box around the eye is hit by every ray.
-        let around =
-            BoundingVolume::of_points([DVec3::new(-1.0, -1.0, 4.0), DVec3::new(1.0, 1.0, 6.0)])
-                .unwrap();
-        assert_eq!(all.restrict(&around).unwrap().len(), 64 * 48);
-        assert!((view.angular_resolution() - 40f64.to_radians() / 48.0).abs() < 1e-15);
-    }
 }

@@ -6,11 +6,11 @@
 use glam::DVec3;
 use subtrace_fixtures::{self as fx, data_meshes_dir};
 use subtrace_mesh::{BuildOptions, HalfEdgeMesh, io};
-use subtrace_subdiv::adaptive::{angular_size, leaf_volume};
-use subtrace_subdiv::patch::Patch;
+use subtrace_render::{Camera, Projection};
+use subtrace_subdiv::predicate::{angular_size, faces_away, leaf_volume};
 use subtrace_subdiv::{
-    AdaptiveOptions, AdaptiveRefiner, Creases, EverythingView, PinholeView, RaySet, Scheme,
-    StopReason, View, refine_uniform,
+    AdaptiveOptions, AdaptiveRefiner, Creases, EverythingView, RaySet, Scheme, StopReason, View,
+    refine_uniform,
 };
 
 const MESHES: &[&str] = &[
@@ -37,7 +37,7 @@ fn bbox(m: &HalfEdgeMesh) -> (DVec3, f64) {
 }
 
 /// A random camera around the mesh, looking near its centre.
-fn random_view(m: &HalfEdgeMesh, seed: u64, size: u32) -> PinholeView {
+fn random_view(m: &HalfEdgeMesh, seed: u64, size: u32) -> Camera {
     let (c, d) = bbox(m);
     let mut rng = fx::Rng::new(seed);
     let dir = DVec3::new(
@@ -59,14 +59,10 @@ fn random_view(m: &HalfEdgeMesh, seed: u64, size: u32) -> PinholeView {
     } else {
         DVec3::X
     };
-    PinholeView::new(
-        c + dist * dir,
-        target,
-        up,
-        rng.range(20.0, 60.0),
-        size,
-        size * 3 / 4,
-    )
+    let projection = Projection::Pinhole {
+        fov_y_deg: rng.range(20.0, 60.0),
+    };
+    Camera::new(c + dist * dir, target, up, projection, size, size * 3 / 4).unwrap()
 }
 
 /// A refiner of `mesh` without creases, with the default options but `max_level`.
@@ -111,17 +107,17 @@ fn every_vertex_the_hierarchy_makes_is_uniform_subdivisions_vertex() {
             );
             let scale = bbox(&mesh).1;
             let mut checked = 0;
-            for (t, tri) in h.tris.iter().enumerate() {
-                let level = &u.levels()[usize::from(tri.level)].mesh;
-                let f = h.canonical_index(t as u32);
+            for (t, tri) in h.tris() {
+                let level = &u.levels()[usize::from(tri.level())].mesh;
+                let f = h.canonical_index(t);
                 let want = level.face_vertices(subtrace_mesh::FaceId(f as u32));
-                for (&lv, &w) in tri.v.iter().zip(&want) {
-                    let got = h.pos(lv);
+                for (&lv, &w) in tri.corners().iter().zip(&want) {
+                    let got = h.position(lv).unwrap();
                     let exp = level.position(w);
                     assert!(
                         (got - exp).length() <= 1e-12 * scale,
                         "{name} {scheme:?} tri {t} level {}: {got} vs {exp}",
-                        tri.level
+                        tri.level()
                     );
                     checked += 1;
                 }
@@ -153,10 +149,10 @@ fn refined_everywhere_it_is_uniform_subdivision_pushed_to_the_limit() {
             assert_eq!(tess.triangles.len(), fine.num_faces(), "{name}");
             // Leaves are in hierarchy order; map each to its canonical face.
             let h = r.hierarchy();
-            let leaves: Vec<usize> = (0..h.tris.len()).filter(|&t| h.tris[t].is_leaf()).collect();
+            let leaves: Vec<u32> = h.leaves().map(|(t, _)| t).collect();
             let scale = bbox(&mesh).1;
             for (k, &t) in leaves.iter().enumerate() {
-                let f = h.canonical_index(t as u32) as u32;
+                let f = h.canonical_index(t) as u32;
                 let want = fine.face_vertices(subtrace_mesh::FaceId(f));
                 for i in 0..3 {
                     let got = tess.positions[tess.triangles[k][i] as usize];
@@ -230,13 +226,12 @@ fn after_refinement_no_leaf_satisfies_p_unless_a_budget_stopped_it() {
             let h = r.hierarchy();
             h.validate().unwrap();
             let (eye, eps) = ((&view).eye(), (&view).angular_resolution());
-            let mut patch = Patch::default();
             let mut unsatisfied = 0;
-            for (t, tri) in h.tris.iter().enumerate() {
+            for (t, tri) in h.tris() {
                 if !tri.is_leaf() {
                     continue;
                 }
-                let vol = leaf_volume(h, t as u32, &mut patch);
+                let vol = leaf_volume(h, t);
                 if angular_size(h, tri, eye) > eps && (&view).rays().restrict(&vol).is_some() {
                     unsatisfied += 1;
                     assert!(
@@ -245,7 +240,7 @@ fn after_refinement_no_leaf_satisfies_p_unless_a_budget_stopped_it() {
                     );
                     if stats.stop == StopReason::MaxLevel {
                         assert_eq!(
-                            tri.level, max_level,
+                            tri.level(), max_level,
                             "{name}: only max-level leaves may satisfy P"
                         );
                     }
@@ -257,7 +252,7 @@ fn after_refinement_no_leaf_satisfies_p_unless_a_budget_stopped_it() {
                     "{name}: {stats:?}"
                 );
             }
-            assert_eq!(stats.leaves, h.tris.iter().filter(|t| t.is_leaf()).count());
+            assert_eq!(stats.leaves, h.leaves().count());
             // Statistics add up.
             for it in &stats.iterations {
                 assert_eq!(it.redundancy, it.split - it.selected);
@@ -325,13 +320,8 @@ fn local_refinement_around_targets_keeps_every_invariant() {
             .validate()
             .unwrap_or_else(|e| panic!("{name}: {e}"));
         assert_eq!(stats.deepest_level, max_level, "{name}");
-        let levels: std::collections::BTreeSet<u8> = r
-            .hierarchy()
-            .tris
-            .iter()
-            .filter(|t| t.is_leaf())
-            .map(|t| t.level)
-            .collect();
+        let levels: std::collections::BTreeSet<u8> =
+            r.hierarchy().leaves().map(|(_, t)| t.level()).collect();
         assert!(levels.len() >= 3, "{name}: mixed levels {levels:?}");
         let t = r.tessellate();
         let closed = mesh.is_closed();
@@ -348,8 +338,8 @@ fn local_refinement_around_targets_keeps_every_invariant() {
 
 #[test]
 fn random_splits_need_the_closure_and_it_keeps_every_invariant() {
-    // The prototype's test of ALGORITHM.md §4: split random leaves; each split must first
-    // make its neighbourhood exist.
+    // The prototype's test of the existence rule (docs/algorithm.md): split random leaves;
+    // each split must first make its neighbourhood exist.
     let mut closure = 0;
     for (name, scheme) in [
         ("icosahedron", Scheme::Loop),
@@ -372,9 +362,10 @@ fn random_splits_need_the_closure_and_it_keeps_every_invariant() {
             for _ in 0..60 {
                 // A random leaf, biased to the deepest ones so the hierarchy gets deep.
                 let h = r.hierarchy();
-                let n = h.tris.len() as u64;
+                let n = h.num_tris() as u64;
                 let pick = n - 1 - (rng.next_u64() % n.min(64));
-                if h.tris[pick as usize].is_leaf() && h.tris[pick as usize].level < cap {
+                let tri = h.tri(pick as u32).expect("a triangle");
+                if tri.is_leaf() && tri.level() < cap {
                     closure += r.split_leaf(pick as u32).expect("a leaf within budget");
                 }
             }
@@ -387,15 +378,15 @@ fn random_splits_need_the_closure_and_it_keeps_every_invariant() {
             } else {
                 assert_eq!(t.edge_defects().1, 0, "{name} {seed}");
             }
-            let deepest = h.tris.iter().map(|t| t.level).max().unwrap();
+            let deepest = h.tris().map(|(_, t)| t.level()).max().unwrap();
             let u = refine_uniform(&mesh, scheme, usize::from(deepest), &Creases::none());
-            for (ti, tri) in h.tris.iter().enumerate() {
-                let level = &u.levels()[usize::from(tri.level)].mesh;
+            for (ti, tri) in h.tris() {
+                let level = &u.levels()[usize::from(tri.level())].mesh;
                 let want =
-                    level.face_vertices(subtrace_mesh::FaceId(h.canonical_index(ti as u32) as u32));
-                for (&lv, &w) in tri.v.iter().zip(&want) {
+                    level.face_vertices(subtrace_mesh::FaceId(h.canonical_index(ti) as u32));
+                for (&lv, &w) in tri.corners().iter().zip(&want) {
                     assert!(
-                        (h.pos(lv) - level.position(w)).length() < 1e-12 * bbox(&mesh).1,
+                        (h.position(lv).unwrap() - level.position(w)).length() < 1e-12 * bbox(&mesh).1,
                         "{name}"
                     );
                 }
@@ -438,7 +429,8 @@ fn tessellations_export_to_obj_and_ply_with_levels() {
     std::fs::create_dir_all(&dir).unwrap();
     for ext in ["obj", "ply"] {
         let path = dir.join(format!("t.{ext}"));
-        t.write(&path, "test").unwrap();
+        io::write_tessellation(&path, &t.positions, &t.triangles, &t.levels, &t.base, "test")
+            .unwrap();
         let back = io::read_mesh(&path).unwrap();
         assert_eq!(back.triangles, t.triangles);
         assert_eq!(back.positions.len(), t.positions.len());
@@ -454,7 +446,6 @@ fn tessellations_export_to_obj_and_ply_with_levels() {
 
 #[test]
 fn back_face_culling_refines_less_and_leaves_no_front_facing_leaf_unrefined() {
-    use subtrace_subdiv::adaptive::faces_away;
     for name in ["bunny", "icosahedron", "knot1"] {
         let mesh = load(name);
         let view = random_view(&mesh, 11, 120);
@@ -479,15 +470,14 @@ fn back_face_culling_refines_less_and_leaves_no_front_facing_leaf_unrefined() {
         h.validate().unwrap();
         assert_eq!(r.tessellate().edge_defects(), (0, 0), "{name}");
         let (eye, eps) = ((&view).eye(), (&view).angular_resolution());
-        let mut patch = Patch::default();
-        for (t, tri) in h.tris.iter().enumerate() {
-            if !tri.is_leaf() || tri.level >= 6 || angular_size(h, tri, eye) <= eps {
+        for (t, tri) in h.tris() {
+            if !tri.is_leaf() || tri.level() >= 6 || angular_size(h, tri, eye) <= eps {
                 continue;
             }
-            let vol = leaf_volume(h, t as u32, &mut patch);
+            let vol = leaf_volume(h, t);
             let hit = (&view).rays().restrict(&vol).is_some();
             assert!(
-                !hit || faces_away(h, &patch, &vol, eye),
+                !hit || faces_away(h, t, eye),
                 "{name}: front-facing leaf {t} left unrefined ({:?})",
                 stats.stop
             );

@@ -6,8 +6,7 @@ use glam::DVec3;
 use proptest::prelude::*;
 use subtrace_fixtures::{self as fx, Soup, proptest_config};
 use subtrace_mesh::{BuildOptions, FaceId, HalfEdgeMesh};
-use subtrace_subdiv::adaptive::leaf_volume;
-use subtrace_subdiv::patch::Patch;
+use subtrace_subdiv::predicate::leaf_volume;
 use subtrace_subdiv::{
     AdaptiveOptions, AdaptiveRefiner, Creases, EverythingView, Scheme, refine_uniform,
 };
@@ -73,14 +72,13 @@ fn check(
     } else {
         Vec::new()
     };
-    let mut patch = Patch::default();
     let mut checks = 0;
-    for (t, tri) in h.tris.iter().enumerate() {
-        if tri.level != level {
+    for (t, tri) in h.tris() {
+        if tri.level() != level {
             continue;
         }
-        let vol = leaf_volume(h, t as u32, &mut patch);
-        let f = h.canonical_index(t as u32);
+        let vol = leaf_volume(h, t);
+        let f = h.canonical_index(t);
         let span = 1u64 << (2 * deeper);
         for g in f * span..(f + 1) * span {
             for v in fine.face_vertices(FaceId(g as u32)) {

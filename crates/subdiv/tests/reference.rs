@@ -1,11 +1,11 @@
-//! The schemes against the independent reference results in `../shared/reference/`: every
+//! The schemes against the independent reference results in `tests/data/reference/` (see its README): every
 //! file reproduced vertex by vertex (canonical numbering) to 1e-12 of the bounding-box
 //! diagonal, level by level from the level before and from the base mesh.
 
 use std::path::Path;
 
 use glam::DVec3;
-use subtrace_fixtures::{data_meshes_dir, shared_reference_dir};
+use subtrace_fixtures::{data_meshes_dir, reference_dir};
 use subtrace_mesh::{BuildOptions, HalfEdgeMesh, io};
 use subtrace_subdiv::{Creases, Scheme, refine_uniform};
 
@@ -54,7 +54,7 @@ fn cases() -> Vec<(Scheme, String, usize)> {
     let mut out = Vec::new();
     for (dir, scheme) in [("loop", Scheme::Loop), ("butterfly", Scheme::Butterfly)] {
         for entry in
-            std::fs::read_dir(shared_reference_dir().join(dir)).expect("shared/reference exists")
+            std::fs::read_dir(reference_dir().join(dir)).expect("tests/data/reference exists")
         {
             let name = entry.unwrap().file_name().into_string().unwrap();
             let stem = name.strip_suffix(".obj").unwrap();
@@ -71,7 +71,7 @@ fn every_reference_file_is_reproduced_from_the_level_before_and_from_the_base() 
     let cases = cases();
     assert!(cases.len() >= 30, "found {} reference files", cases.len());
     for (scheme, mesh, level) in cases {
-        let dir = shared_reference_dir().join(scheme.name());
+        let dir = reference_dir().join(scheme.name());
         let want = load(&dir.join(format!("{mesh}.L{level}.obj")));
         let base = load(&data_meshes_dir().join(format!("{mesh}.obj")));
         // The reference tools move valence-2 boundary vertices with the curve rule.

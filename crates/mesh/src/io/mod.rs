@@ -189,3 +189,40 @@ pub fn write_mesh(
     use std::io::Write;
     out.flush()
 }
+
+/// Writes a tessellation (as subdivision makes one) to `path` as OBJ or binary PLY (by
+/// extension): its positions and triangles, and in PLY the per-face `level` (the
+/// subdivision level each triangle comes from) and `base` (the base triangle it descends
+/// from) properties.
+///
+/// # Errors
+///
+/// As [`write_mesh`].
+///
+/// # Panics
+///
+/// If `levels` or `base` is not one entry per triangle.
+pub fn write_tessellation(
+    path: &Path,
+    positions: &[DVec3],
+    triangles: &[[u32; 3]],
+    levels: &[u8],
+    base: &[u32],
+    comment: &str,
+) -> std::io::Result<()> {
+    assert_eq!(levels.len(), triangles.len(), "one level per triangle");
+    assert_eq!(base.len(), triangles.len(), "one base triangle per triangle");
+    let levels: Vec<i32> = levels.iter().map(|&l| i32::from(l)).collect();
+    let base: Vec<i32> = base.iter().map(|&b| b as i32).collect();
+    let props = [
+        FaceProperty {
+            name: "level",
+            values: &levels,
+        },
+        FaceProperty {
+            name: "base",
+            values: &base,
+        },
+    ];
+    write_mesh(path, positions, triangles, &props, comment)
+}

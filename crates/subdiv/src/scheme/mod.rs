@@ -12,6 +12,11 @@ use crate::attribute::Attribute;
 
 /// The subdivision schemes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "lowercase")
+)]
 pub enum Scheme {
     /// Loop (1987), approximating, with Loop's original `beta`.
     Loop,
@@ -25,19 +30,6 @@ impl Scheme {
         match self {
             Scheme::Loop => "loop",
             Scheme::Butterfly => "butterfly",
-        }
-    }
-}
-
-impl std::str::FromStr for Scheme {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "loop" => Ok(Scheme::Loop),
-            "butterfly" => Ok(Scheme::Butterfly),
-            _ => Err(format!(
-                "unknown scheme '{s}': expected 'loop' or 'butterfly'"
-            )),
         }
     }
 }

@@ -1,0 +1,254 @@
+//! The hierarchy's side of [`crate::neighbourhood`]: a vertex's fan at one level walked
+//! through the same-level links ([`Fan`]), the three corner fans of a triangle ([`Patch`]),
+//! and the vertices and edges they hold as the neighbourhoods the stencils read.
+//!
+//! Everything here reads only the level-`k` fans of a triangle's corners, which the
+//! existence rule guarantees for every triangle that is split (`docs/algorithm.md`, "The
+//! existence rule", consequence 3).
+
+use glam::DVec3;
+
+use crate::hierarchy::{Hierarchy, Tri};
+use crate::neighbourhood::{EdgeNeighbours, EdgeRings, VertexNeighbours};
+use crate::scheme::VertexNeighbourhood;
+use crate::stencil::ButterflyMasks;
+
+/// A vertex's fan at one level, walked counter-clockwise.
+#[derive(Clone, Debug, Default)]
+pub struct Fan {
+    /// The centre (level-vertex id).
+    pub center: u32,
+    /// The ring neighbours (level-vertex ids), counter-clockwise; on the boundary from one
+    /// boundary neighbour to the other.
+    pub ring: Vec<u32>,
+    /// Whether the edge from the centre to each ring neighbour is a crease.
+    pub crease: Vec<bool>,
+    /// The triangles `(centre, ring[j], ring[j + 1])` with the centre's corner in each.
+    pub tris: Vec<(u32, u8)>,
+    /// Whether the centre is on the boundary.
+    pub boundary: bool,
+}
+
+impl Fan {
+    /// Walks the fan of corner `corner` of triangle `t` at `t`'s level. Returns `false`
+    /// (leaving the fan partial) if a triangle of the fan does not exist at this level.
+    pub fn gather(&mut self, h: &Hierarchy, t: u32, corner: usize) -> bool {
+        self.ring.clear();
+        self.crease.clear();
+        self.tris.clear();
+        self.center = h.tris[t as usize].v[corner];
+        let walked = h.walk_fan(t, corner, |ct, ci| {
+            let tri = &h.tris[ct as usize];
+            self.ring.push(tri.v[(ci + 1) % 3]);
+            self.crease.push(tri.is_crease(ci));
+            self.tris.push((ct, ci as u8));
+        });
+        let Some(boundary) = walked else {
+            self.boundary = false;
+            return false;
+        };
+        self.boundary = boundary;
+        if boundary {
+            // The open ring ends at the far end of the last triangle's incoming edge.
+            let &(ct, ci) = self.tris.last().expect("a fan has a triangle");
+            self.ring.push(h.tris[ct as usize].v[(ci as usize + 2) % 3]);
+            self.crease.push(true);
+        }
+        true
+    }
+
+    /// The neighbourhood description for the masks.
+    pub fn neighbourhood(&self, sharp_boundary_corners: bool) -> VertexNeighbourhood {
+        let mut creases = [0usize; 3];
+        let mut count = 0;
+        for (j, _) in self.crease.iter().enumerate().filter(|(_, c)| **c) {
+            if count < 3 {
+                creases[count] = j;
+            }
+            count += 1;
+        }
+        // Three or more crease edges make a corner whatever their positions.
+        VertexNeighbourhood::classify(
+            self.ring.len(),
+            self.boundary,
+            &creases[..count.min(3)],
+            sharp_boundary_corners,
+        )
+    }
+
+    /// The ring position of level vertex `lv`.
+    pub fn position_of(&self, lv: u32) -> Option<usize> {
+        self.ring.iter().position(|&r| r == lv)
+    }
+
+    /// The number of crease edges at the centre.
+    fn crease_count(&self) -> usize {
+        self.crease.iter().filter(|&&c| c).count()
+    }
+}
+
+/// The three corner fans of one triangle at its level, and the butterfly masks made so
+/// far: the per-thread scratch of everything that reads a triangle's neighbourhood.
+#[derive(Clone, Debug, Default)]
+pub struct Patch {
+    /// The fans of corners 0, 1, 2.
+    pub fans: [Fan; 3],
+    /// Butterfly edge masks by kind of edge.
+    pub masks: ButterflyMasks,
+}
+
+impl Patch {
+    /// Walks the three fans of `t`. `false` if one is incomplete.
+    pub fn gather(&mut self, h: &Hierarchy, t: u32) -> bool {
+        (0..3).all(|c| self.fans[c].gather(h, t, c))
+    }
+}
+
+/// A fan's centre and ring, with positions.
+#[derive(Clone, Copy, Debug)]
+pub struct FanVertex<'a> {
+    /// The hierarchy.
+    pub h: &'a Hierarchy,
+    /// The fan.
+    pub fan: &'a Fan,
+}
+
+impl VertexNeighbours<DVec3> for FanVertex<'_> {
+    fn description(&self) -> VertexNeighbourhood {
+        self.fan.neighbourhood(self.h.sharp_boundary_corners)
+    }
+    fn is_smooth_interior(&self) -> bool {
+        !self.fan.boundary && self.fan.crease_count() < 2
+    }
+    fn centre(&self) -> DVec3 {
+        self.h.pos(self.fan.center)
+    }
+    fn ring(&self) -> impl Iterator<Item = DVec3> {
+        self.fan.ring.iter().map(|&lv| self.h.pos(lv))
+    }
+}
+
+/// The edge from a fan's centre to its ring neighbour `j`, as Loop's edge rule reads it
+/// (the other end's fan is not needed: `c` and `d` are the ring neighbours beside `j`).
+#[derive(Clone, Copy, Debug)]
+pub struct FanEdge<'a> {
+    /// The hierarchy.
+    pub h: &'a Hierarchy,
+    /// The fan of `a`.
+    pub fan: &'a Fan,
+    /// The ring position of `b`.
+    pub j: usize,
+}
+
+impl EdgeNeighbours<DVec3> for FanEdge<'_> {
+    fn is_crease(&self) -> bool {
+        self.fan.crease[self.j]
+    }
+    fn ends(&self) -> (DVec3, DVec3) {
+        (self.h.pos(self.fan.center), self.h.pos(self.fan.ring[self.j]))
+    }
+    fn opposite(&self) -> Option<(DVec3, DVec3)> {
+        let n = self.fan.ring.len();
+        let open = self.fan.boundary && (self.j == 0 || self.j == n - 1);
+        (!open).then(|| {
+            (
+                self.h.pos(self.fan.ring[(self.j + 1) % n]),
+                self.h.pos(self.fan.ring[(self.j + n - 1) % n]),
+            )
+        })
+    }
+}
+
+/// Edge `j` of a triangle whose corner fans `patch` holds, with both ends' rings.
+#[derive(Clone, Copy, Debug)]
+pub struct PatchEdge<'a> {
+    /// The hierarchy.
+    pub h: &'a Hierarchy,
+    /// The triangle.
+    pub tri: &'a Tri,
+    /// Its corner fans.
+    pub fans: &'a [Fan; 3],
+    /// The edge, from corner `j` to corner `j + 1`.
+    pub j: usize,
+}
+
+impl PatchEdge<'_> {
+    fn fan_a(&self) -> &Fan {
+        &self.fans[self.j]
+    }
+    fn fan_b(&self) -> &Fan {
+        &self.fans[(self.j + 1) % 3]
+    }
+    /// The ring position of `b` in `a`'s fan and of `a` in `b`'s.
+    ///
+    /// # Panics
+    ///
+    /// If the fans are not those of the triangle's corners (a bug).
+    fn positions(&self) -> (usize, usize) {
+        let (a, b) = (self.tri.v[self.j], self.tri.v[(self.j + 1) % 3]);
+        (
+            self.fan_a().position_of(b).expect("b is in a's ring"),
+            self.fan_b().position_of(a).expect("a is in b's ring"),
+        )
+    }
+    fn rotated(&self, fan: &Fan, start: usize) -> impl Iterator<Item = DVec3> {
+        fan.ring[start..]
+            .iter()
+            .chain(&fan.ring[..start])
+            .map(|&lv| self.h.pos(lv))
+    }
+}
+
+impl EdgeNeighbours<DVec3> for PatchEdge<'_> {
+    fn is_crease(&self) -> bool {
+        self.tri.is_crease(self.j)
+    }
+    fn ends(&self) -> (DVec3, DVec3) {
+        (
+            self.h.pos(self.tri.v[self.j]),
+            self.h.pos(self.tri.v[(self.j + 1) % 3]),
+        )
+    }
+    fn opposite(&self) -> Option<(DVec3, DVec3)> {
+        if self.tri.is_boundary(self.j) {
+            return None;
+        }
+        let (ja, _) = self.positions();
+        let fa = self.fan_a();
+        let n = fa.ring.len();
+        Some((
+            self.h.pos(fa.ring[(ja + 1) % n]),
+            self.h.pos(fa.ring[(ja + n - 1) % n]),
+        ))
+    }
+}
+
+impl EdgeRings<DVec3> for PatchEdge<'_> {
+    fn end_descriptions(&self) -> (VertexNeighbourhood, VertexNeighbourhood) {
+        let sharp = self.h.sharp_boundary_corners;
+        (
+            self.fan_a().neighbourhood(sharp),
+            self.fan_b().neighbourhood(sharp),
+        )
+    }
+    fn a_ring(&self) -> impl Iterator<Item = DVec3> {
+        let (ja, _) = self.positions();
+        self.rotated(self.fan_a(), ja)
+    }
+    fn b_ring(&self) -> impl Iterator<Item = DVec3> {
+        let (_, jb) = self.positions();
+        self.rotated(self.fan_b(), jb)
+    }
+    fn outer(&self) -> (Option<DVec3>, Option<DVec3>) {
+        let (a, b) = (self.tri.v[self.j], self.tri.v[(self.j + 1) % 3]);
+        let (da, db) = self.end_descriptions();
+        (
+            da.kind
+                .other_crease_neighbour(&self.fan_a().ring, b)
+                .map(|lv| self.h.pos(lv)),
+            db.kind
+                .other_crease_neighbour(&self.fan_b().ring, a)
+                .map(|lv| self.h.pos(lv)),
+        )
+    }
+}

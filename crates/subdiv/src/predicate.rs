@@ -1,0 +1,255 @@
+//! The selection predicate `P` (`docs/algorithm.md`, "The selection predicate P"):
+//! `P(t) = 1` iff `ε(t) > ε_d` — the largest angle at the eye between two of `t`'s corners
+//! (on the limit surface for Loop, at their positions for the butterfly) exceeds the angular
+//! resolution — and some ray of the frame hits the leaf's bounding volume `B(t)`.
+//!
+//! Each leaf keeps the subset of the frame's rays that hit its volume, restricted from its
+//! parent's ([`RaySubsets`]), so the ray work grows with rays × depth. A leaf's `P` depends
+//! only on the leaf, so evaluating it once, in the pass after the leaf was made, is the same
+//! as evaluating every leaf in every pass.
+
+use glam::DVec3;
+use rayon::prelude::*;
+use rustc_hash::FxHashMap;
+
+use crate::bounds::{BoundingVolume, patch_volume};
+use crate::fan::Patch;
+use crate::hierarchy::{Hierarchy, NONE, Tri};
+use crate::view::{RaySet, View};
+
+/// `ε(t)`: the largest angle at the eye between the directions to two of `t`'s corners
+/// (limit positions). [`exceeds_angle`] is the same test against `ε_d` without the inverse
+/// trigonometry.
+pub fn angular_size(h: &Hierarchy, tri: &Tri, eye: DVec3) -> f64 {
+    let d = corner_directions(h, tri, eye);
+    let angle = |a: DVec3, b: DVec3| {
+        // atan2 of |a×b| and a·b is accurate for small angles too.
+        a.cross(b).length().atan2(a.dot(b))
+    };
+    angle(d[0], d[1])
+        .max(angle(d[1], d[2]))
+        .max(angle(d[2], d[0]))
+}
+
+fn corner_directions(h: &Hierarchy, tri: &Tri, eye: DVec3) -> [DVec3; 3] {
+    tri.v.map(|lv| (h.identity(lv).limit - eye).normalize_or_zero())
+}
+
+/// Whether `ε(t) > ε_d`, given `cos ε_d`: some pair of corner directions is further apart.
+pub fn exceeds_angle(h: &Hierarchy, tri: &Tri, eye: DVec3, cos_eps: f64) -> bool {
+    let d = corner_directions(h, tri, eye);
+    d[0].dot(d[1]) < cos_eps || d[1].dot(d[2]) < cos_eps || d[2].dot(d[0]) < cos_eps
+}
+
+/// `B(t)` of leaf `t`: from its own 1-ring when its fans are complete, otherwise from its
+/// nearest ancestor's whose are (its parent's always are, by the existence rule): a
+/// sub-patch lies in its parent's patch.
+///
+/// # Panics
+///
+/// If `t` is not a triangle of `h`.
+pub fn leaf_volume(h: &Hierarchy, t: u32) -> BoundingVolume {
+    leaf_volume_with(h, t, &mut Patch::default())
+}
+
+/// [`leaf_volume`] with reusable buffers.
+pub(crate) fn leaf_volume_with(h: &Hierarchy, t: u32, patch: &mut Patch) -> BoundingVolume {
+    let mut t = t;
+    loop {
+        let tri = &h.tris[t as usize];
+        if patch.gather(h, t) || tri.parent == NONE {
+            return patch_volume(h, tri, patch);
+        }
+        t = tri.parent;
+    }
+}
+
+/// Whether the patch of leaf `t` faces wholly away from `eye`, as back-face culling (beyond
+/// the paper, [`crate::AdaptiveOptions::cull_back_facing`]) judges it: the control faces of
+/// the 1-ring [`leaf_volume`] uses, against that volume (see [`faces_away_with`]).
+///
+/// # Panics
+///
+/// If `t` is not a triangle of `h`.
+pub fn faces_away(h: &Hierarchy, t: u32, eye: DVec3) -> bool {
+    let mut patch = Patch::default();
+    let volume = leaf_volume_with(h, t, &mut patch);
+    faces_away_with(h, &patch, &volume, eye)
+}
+
+/// Whether the patch whose corner fans `patch` holds faces wholly away from `eye`: the cone
+/// of the unit normals of the control faces around its corners (axis `a`, half-angle `θ`)
+/// and the cone of directions from the eye to its volume (axis `v`, half-angle `φ`) satisfy
+/// `∠(a, v) + θ + φ < 90°`, so every normal points away from every line of sight.
+///
+/// The control faces' normal cone is the usual estimate of the limit patch's normals, not a
+/// proven bound; the test widens it by a quarter, and refuses (returns `false`) when the
+/// cone is wider than 60° or the eye is inside the volume's bounding sphere.
+pub(crate) fn faces_away_with(
+    h: &Hierarchy,
+    patch: &Patch,
+    volume: &BoundingVolume,
+    eye: DVec3,
+) -> bool {
+    let mut normals = Vec::with_capacity(24);
+    for fan in &patch.fans {
+        let c = h.pos(fan.center);
+        let n = fan.ring.len();
+        let faces = if fan.boundary { n.saturating_sub(1) } else { n };
+        for j in 0..faces {
+            let (a, b) = (h.pos(fan.ring[j]), h.pos(fan.ring[(j + 1) % n]));
+            match (a - c).cross(b - c).try_normalize() {
+                Some(f) => normals.push(f),
+                None => return false,
+            }
+        }
+    }
+    let Some(axis) = normals.iter().copied().sum::<DVec3>().try_normalize() else {
+        return false;
+    };
+    let theta = 1.25
+        * normals
+            .iter()
+            .map(|n| n.angle_between(axis))
+            .fold(0.0f64, f64::max);
+    if theta > 60f64.to_radians() {
+        return false;
+    }
+    let centre = (volume.min + volume.max) / 2.0;
+    let radius = (volume.max - volume.min).length() / 2.0;
+    let to = centre - eye;
+    let dist = to.length();
+    if dist <= radius {
+        return false;
+    }
+    let phi = (radius / dist).asin();
+    axis.angle_between(to) + theta + phi < std::f64::consts::FRAC_PI_2
+}
+
+/// The ray subsets of the triangles whose children may still need them: the selected
+/// leaves of the last pass, and the ancestors recomputed on demand.
+#[derive(Debug)]
+pub(crate) struct RaySubsets<R> {
+    root: R,
+    subsets: FxHashMap<u32, Option<R>>,
+}
+
+impl<R: RaySet> RaySubsets<R> {
+    fn new(root: R) -> Self {
+        Self {
+            root,
+            subsets: FxHashMap::default(),
+        }
+    }
+
+    /// The rays `t`'s volume is tested against: its parent's subset (the frame's rays for
+    /// a base triangle), `None` if no ray reaches the parent.
+    fn of_parent(&self, tri: &Tri) -> Option<R> {
+        if tri.parent == NONE {
+            Some(self.root.clone())
+        } else {
+            self.subsets.get(&tri.parent).cloned().flatten()
+        }
+    }
+
+    /// Computes (and keeps) the ray subset of `t` and of its ancestors as needed.
+    fn ensure(&mut self, h: &Hierarchy, t: u32, patch: &mut Patch) {
+        if self.subsets.contains_key(&t) {
+            return;
+        }
+        let tri = &h.tris[t as usize];
+        if tri.parent != NONE {
+            self.ensure(h, tri.parent, patch);
+        }
+        let sub = self
+            .of_parent(tri)
+            .and_then(|r| r.restrict(&leaf_volume_with(h, t, patch)));
+        self.subsets.insert(t, sub);
+    }
+}
+
+/// `P` for one frame: the view's eye, `cos ε_d`, and the ray subsets carried from pass to
+/// pass.
+#[derive(Debug)]
+pub(crate) struct Predicate<R> {
+    eye: DVec3,
+    cos_eps: f64,
+    cull_back_facing: bool,
+    rays: RaySubsets<R>,
+}
+
+/// What one evaluation of `P` found.
+#[derive(Debug, Default)]
+pub(crate) struct Selection {
+    /// `T̂^k` below the level cap, in the order of the fresh leaves.
+    pub(crate) selected: Vec<u32>,
+    /// Leaves with `P = 1` at the level cap.
+    pub(crate) held_at_max_level: usize,
+}
+
+impl<R: RaySet> Predicate<R> {
+    /// `P` for `view`; with `cull_back_facing`, leaves whose patch faces away from the eye
+    /// are not selected (closed meshes only, the caller decides).
+    pub(crate) fn new<V: View<Rays = R>>(view: &V, cull_back_facing: bool) -> Self {
+        Self {
+            eye: view.eye(),
+            cos_eps: view.angular_resolution().cos(),
+            cull_back_facing,
+            rays: RaySubsets::new(view.rays()),
+        }
+    }
+
+    /// Evaluates `P` on the leaves among `fresh`, in parallel; keeps the ray subsets of the
+    /// selected leaves for their children.
+    pub(crate) fn select(&mut self, h: &Hierarchy, fresh: &[u32], max_level: u8) -> Selection {
+        let (eye, cos_eps, cull) = (self.eye, self.cos_eps, self.cull_back_facing);
+        // The cheap half of P first, ε(t) > ε_d: most fresh leaves are small enough.
+        let big: Vec<u32> = fresh
+            .par_iter()
+            .copied()
+            .filter(|&t| {
+                let tri = &h.tris[t as usize];
+                tri.is_leaf() && exceeds_angle(h, tri, eye, cos_eps)
+            })
+            .collect();
+        // Ray subsets of parents that were split without being evaluated.
+        let mut last = NONE;
+        let mut patch = Patch::default();
+        for &t in &big {
+            let p = h.tris[t as usize].parent;
+            if p != NONE && p != last {
+                self.rays.ensure(h, p, &mut patch);
+                last = p;
+            }
+        }
+        let rays = &self.rays;
+        // Only the leaves some ray reaches are kept.
+        let evaluated: Vec<(u32, R)> = big
+            .par_iter()
+            .map_init(Patch::default, |patch, &t| {
+                let tri = &h.tris[t as usize];
+                let parent_rays = rays.of_parent(tri)?;
+                let volume = leaf_volume_with(h, t, patch);
+                if cull && faces_away_with(h, patch, &volume, eye) {
+                    return None;
+                }
+                parent_rays.restrict(&volume).map(|sub| (t, sub))
+            })
+            .flatten()
+            .collect();
+        drop(big);
+        // Only the selected leaves' subsets are needed again (by their children); the
+        // others are recomputed from the root if a leaf is split later.
+        self.rays.subsets.clear();
+        let mut out = Selection::default();
+        for (t, sub) in evaluated {
+            if h.tris[t as usize].level < max_level {
+                out.selected.push(t);
+                self.rays.subsets.insert(t, Some(sub));
+            } else {
+                out.held_at_max_level += 1;
+            }
+        }
+        out
+    }
+}

@@ -1,0 +1,142 @@
+//! The split of one leaf, `F` applied to a single triangle whose corner fans are complete at
+//! its level: the level-`k + 1` positions of its corners (if not made yet by a neighbour's
+//! split) and of its edge points (shared with a split neighbour, or new, with their limit
+//! position and normal), its four children in the canonical layout, and their links.
+
+use glam::DVec3;
+
+use crate::fan::{Patch, PatchEdge, FanVertex};
+use crate::hierarchy::{Hierarchy, LevelVertex, NONE, Tri, Vertex};
+use crate::limit::edge_point_limit;
+use crate::stencil;
+
+/// The hierarchy as it grows: the leaves made since the predicate last saw them, the leaf
+/// count, and the triangle budget every split is checked against.
+#[derive(Debug)]
+pub(crate) struct Growth {
+    /// The hierarchy.
+    pub(crate) hierarchy: Hierarchy,
+    /// Leaves made since the last pass (for the predicate to evaluate next).
+    pub(crate) fresh: Vec<u32>,
+    /// The number of leaves.
+    pub(crate) leaves: usize,
+    /// No split may take the leaves beyond this many.
+    pub(crate) max_triangles: usize,
+    /// The buffers of one split.
+    pub(crate) splitter: Splitter,
+}
+
+impl Growth {
+    /// Every triangle of `hierarchy` is a fresh leaf.
+    pub(crate) fn new(hierarchy: Hierarchy, max_triangles: usize) -> Self {
+        let n = hierarchy.tris.len();
+        Self {
+            hierarchy,
+            fresh: (0..n as u32).collect(),
+            leaves: n,
+            max_triangles,
+            splitter: Splitter::default(),
+        }
+    }
+
+    /// Splits leaf `t`, whose fans `self.splitter.patch` holds. Returns `true` (and splits
+    /// nothing) if the split would take the leaves beyond `max_triangles`.
+    pub(crate) fn split_gathered(&mut self, t: u32) -> bool {
+        if self.leaves + 3 > self.max_triangles {
+            return true;
+        }
+        self.splitter.split(&mut self.hierarchy, t);
+        let c = self.hierarchy.tris[t as usize].child;
+        self.fresh.extend(c..c + 4);
+        self.leaves += 3;
+        false
+    }
+}
+
+/// Reusable buffers for splitting: the leaf's corner fans (filled by the caller through
+/// [`Patch::gather`]) and the stencils' scratch.
+#[derive(Debug, Default)]
+pub(crate) struct Splitter {
+    /// The corner fans of the leaf to split, and the butterfly masks made so far.
+    pub(crate) patch: Patch,
+    scratch: Vec<DVec3>,
+}
+
+impl Splitter {
+    /// The 1-to-4 split of leaf `t`, whose complete fans `self.patch` holds.
+    pub(crate) fn split(&mut self, h: &mut Hierarchy, t: u32) {
+        let tri = h.tris[t as usize];
+        debug_assert!(tri.is_leaf());
+        debug_assert!(
+            self.patch.fans[0].center == tri.v[0] && self.patch.fans[2].center == tri.v[2]
+        );
+        let up = std::array::from_fn(|i| self.corner(h, &tri, i));
+        let mid = std::array::from_fn(|j| self.edge(h, t, &tri, j));
+        let first = h.tris.len() as u32;
+        let child = |v: [u32; 3]| Tri {
+            v,
+            nbr: [NONE; 3],
+            child: NONE,
+            parent: t,
+            base: tri.base,
+            level: tri.level + 1,
+            boundary: 0,
+            crease: 0,
+            marked: false,
+        };
+        let [a, b, c] = up;
+        let [ab, bc, ca] = mid;
+        h.tris.extend([
+            child([a, ab, ca]),
+            child([ab, b, bc]),
+            child([ca, bc, c]),
+            child([ab, bc, ca]),
+        ]);
+        h.tris[t as usize].child = first;
+        h.link_children(t);
+    }
+
+    /// The level vertex one level finer of corner `i` of `tri`: its vertex point, made now
+    /// unless a neighbour's split made it.
+    fn corner(&mut self, h: &mut Hierarchy, tri: &Tri, i: usize) -> u32 {
+        let lv = tri.v[i];
+        if let Some(u) = h.up(lv) {
+            return u;
+        }
+        let fan = &self.patch.fans[i];
+        let pos = stencil::vertex_point(h.scheme, &FanVertex { h, fan }, &mut self.scratch);
+        let vertex = h.level_vertices[lv as usize].vertex;
+        let id = h.level_vertices.len() as u32;
+        h.level_vertices.push(LevelVertex {
+            pos,
+            vertex,
+            up: NONE,
+        });
+        h.level_vertices[lv as usize].up = id;
+        id
+    }
+
+    /// The edge point of edge `j` of leaf `t`: shared with the split neighbour across it, or
+    /// new, with its limit position and normal.
+    fn edge(&mut self, h: &mut Hierarchy, t: u32, tri: &Tri, j: usize) -> u32 {
+        if let Some(m) = h.shared_midpoint(t, j) {
+            return m;
+        }
+        let Patch { fans, masks } = &mut self.patch;
+        let pos = stencil::edge_point(h.scheme, &PatchEdge { h, tri, fans, j }, masks);
+        let (limit, normal) = edge_point_limit(h, tri, fans, j, pos, &mut self.scratch);
+        let vertex = h.vertices.len() as u32;
+        h.vertices.push(Vertex {
+            level: tri.level + 1,
+            limit,
+            normal,
+        });
+        let id = h.level_vertices.len() as u32;
+        h.level_vertices.push(LevelVertex {
+            pos,
+            vertex,
+            up: NONE,
+        });
+        id
+    }
+}

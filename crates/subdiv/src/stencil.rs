@@ -1,0 +1,274 @@
+//! The one stencil path: the schemes' masks applied to the values a
+//! [`crate::neighbourhood`] trait reads. Uniform refinement (over a half-edge mesh) and
+//! adaptive refinement (over the hierarchy's fans) both call these, so a vertex made either
+//! way gets the same arithmetic, and the same value to the last bit.
+
+use std::sync::OnceLock;
+
+use glam::DVec3;
+use rustc_hash::FxHashMap;
+
+use crate::attribute::Attribute;
+use crate::neighbourhood::{EdgeNeighbours, EdgeRings, VertexNeighbours};
+use crate::scheme::butterfly_scheme::{self, ButterflyEdge, ButterflyMask, End};
+use crate::scheme::loop_scheme::{self, TangentMasks};
+use crate::scheme::{Scheme, VertexKind, VertexNeighbourhood};
+
+/// Loop's `beta(n)`, tabulated for the valences meshes have.
+fn beta(n: usize) -> f64 {
+    static TABLE: OnceLock<[f64; 64]> = OnceLock::new();
+    let t = TABLE.get_or_init(|| std::array::from_fn(|n| if n == 0 { 0.0 } else { loop_scheme::beta(n) }));
+    t.get(n).copied().unwrap_or_else(|| loop_scheme::beta(n))
+}
+
+/// Butterfly edge masks, made once per kind of edge (masks with ring weights allocate).
+#[derive(Clone, Debug, Default)]
+pub struct ButterflyMasks {
+    masks: FxHashMap<ButterflyEdge, ButterflyMask>,
+}
+
+impl ButterflyMasks {
+    /// The mask of `edge`.
+    pub fn get(&mut self, edge: ButterflyEdge) -> &ButterflyMask {
+        self.masks
+            .entry(edge)
+            .or_insert_with(|| butterfly_scheme::edge_point(&edge))
+    }
+}
+
+/// The position one level finer of the vertex `n` (its *vertex point*): Loop's vertex
+/// masks, or the vertex itself for the interpolating butterfly. `scratch` holds the ring
+/// when a mask needs it gathered.
+pub fn vertex_point<A: Attribute>(
+    scheme: Scheme,
+    n: &impl VertexNeighbours<A>,
+    scratch: &mut Vec<A>,
+) -> A {
+    let centre = n.centre();
+    match scheme {
+        Scheme::Butterfly => centre,
+        Scheme::Loop => {
+            if n.is_smooth_interior() {
+                // (1 − nβ) v + β Σ v_j, without gathering the ring.
+                let (sum, count) = n
+                    .ring()
+                    .fold((A::zero(), 0usize), |(s, k), r| (s.add_scaled(r, 1.0), k + 1));
+                let b = beta(count);
+                return A::zero()
+                    .add_scaled(centre, 1.0 - count as f64 * b)
+                    .add_scaled(sum, b);
+            }
+            scratch.clear();
+            scratch.extend(n.ring());
+            if scratch.is_empty() {
+                return centre; // an isolated vertex
+            }
+            loop_scheme::vertex_point(&n.description()).apply(centre, scratch)
+        }
+    }
+}
+
+/// Loop's edge point of `e`: `3/8 (a + b) + 1/8 (c + d)`, or `1/2 (a + b)` on creases and
+/// boundaries.
+pub fn loop_edge_point<A: Attribute>(e: &impl EdgeNeighbours<A>) -> A {
+    let (a, b) = e.ends();
+    let crease = e.is_crease();
+    let m = loop_scheme::edge_point(crease);
+    let ab = A::zero().add_scaled(a, 1.0).add_scaled(b, 1.0);
+    match e.opposite() {
+        Some((c, d)) if !crease => {
+            let cd = A::zero().add_scaled(c, 1.0).add_scaled(d, 1.0);
+            A::zero().add_scaled(ab, m.ends).add_scaled(cd, m.opposite)
+        }
+        _ => A::zero().add_scaled(ab, m.ends),
+    }
+}
+
+/// The butterfly's end description of a vertex.
+fn end(nb: &VertexNeighbourhood) -> End {
+    End {
+        valence: nb.valence,
+        smooth: !nb.boundary && nb.kind == VertexKind::Smooth,
+    }
+}
+
+/// The modified butterfly's edge point of `e` (masks from `masks`).
+pub fn butterfly_edge_point<A: Attribute>(e: &impl EdgeRings<A>, masks: &mut ButterflyMasks) -> A {
+    let (a, b) = e.ends();
+    if e.is_crease() {
+        let (oa, ob) = e.outer();
+        let mask = masks.get(ButterflyEdge::Crease {
+            a_continues: oa.is_some(),
+            b_continues: ob.is_some(),
+        });
+        let mut acc = A::zero().add_scaled(a, mask.a).add_scaled(b, mask.b);
+        if let Some(oa) = oa {
+            acc = acc.add_scaled(oa, mask.a_outer);
+        }
+        if let Some(ob) = ob {
+            acc = acc.add_scaled(ob, mask.b_outer);
+        }
+        return acc;
+    }
+    let (nba, nbb) = e.end_descriptions();
+    let mask = masks.get(ButterflyEdge::Interior {
+        a: end(&nba),
+        b: end(&nbb),
+    });
+    let mut acc = A::zero().add_scaled(a, mask.a).add_scaled(b, mask.b);
+    if let Some((c, d)) = e.opposite() {
+        acc = acc.add_scaled(c, mask.c).add_scaled(d, mask.d);
+    }
+    if !mask.a_ring.is_empty() {
+        for (r, w) in e.a_ring().zip(&mask.a_ring) {
+            acc = acc.add_scaled(r, *w);
+        }
+    }
+    if !mask.b_ring.is_empty() {
+        for (r, w) in e.b_ring().zip(&mask.b_ring) {
+            acc = acc.add_scaled(r, *w);
+        }
+    }
+    acc
+}
+
+/// The edge point (position one level finer) of `e` under `scheme`.
+pub fn edge_point<A: Attribute>(
+    scheme: Scheme,
+    e: &impl EdgeRings<A>,
+    masks: &mut ButterflyMasks,
+) -> A {
+    match scheme {
+        Scheme::Loop => loop_edge_point(e),
+        Scheme::Butterfly => butterfly_edge_point(e, masks),
+    }
+}
+
+/// The description of `n` with its gathered ring's length as the valence.
+fn described<A: Attribute>(n: &impl VertexNeighbours<A>, ring_len: usize) -> VertexNeighbourhood {
+    if n.is_smooth_interior() {
+        VertexNeighbourhood::smooth(ring_len)
+    } else {
+        n.description()
+    }
+}
+
+/// Loop's limit position of the vertex `n`; `scratch` holds its ring.
+pub fn loop_limit_position<A: Attribute>(n: &impl VertexNeighbours<A>, scratch: &mut Vec<A>) -> A {
+    scratch.clear();
+    scratch.extend(n.ring());
+    if scratch.is_empty() {
+        return n.centre();
+    }
+    loop_scheme::limit_position(&described(n, scratch.len())).apply(n.centre(), scratch)
+}
+
+/// Loop's unit limit normal of the vertex `n`; `scratch` holds its ring. See
+/// [`loop_limit_normal_of_ring`].
+pub fn loop_limit_normal(n: &impl VertexNeighbours<DVec3>, scratch: &mut Vec<DVec3>) -> DVec3 {
+    scratch.clear();
+    scratch.extend(n.ring());
+    loop_limit_normal_of_ring(n.centre(), scratch, &described(n, scratch.len()))
+}
+
+fn apply_tangents(t: &TangentMasks, center: DVec3, ring: &[DVec3]) -> DVec3 {
+    let first: DVec3 = t.first.apply(center, ring);
+    let second: DVec3 = t.second.apply(center, ring);
+    first.cross(second)
+}
+
+/// The unit Loop limit normal at a vertex, from its position, its ring's positions (in
+/// ring order) and its neighbourhood description. Smooth interior vertices use the interior
+/// tangents; boundary and crease vertices the sector tangents of each fan between crease
+/// edges (summed as unit vectors); corners (where the limit normal is not unique) the
+/// area-weighted normal of the faces `(v, r_j, r_{j+1})` of the ring. Zero only for a fully
+/// degenerate ring.
+pub fn loop_limit_normal_of_ring(center: DVec3, ring: &[DVec3], nb: &VertexNeighbourhood) -> DVec3 {
+    let n = match nb.kind {
+        VertexKind::Smooth if !nb.boundary => interior_normal(ring),
+        VertexKind::Crease { a, b } if nb.boundary => {
+            debug_assert_eq!((a, b), (0, ring.len() - 1));
+            sector_normal(center, ring)
+        }
+        VertexKind::Crease { a, b } => {
+            let first: Vec<DVec3> = ring[a..=b].to_vec();
+            let second: Vec<DVec3> = ring[b..].iter().chain(&ring[..=a]).copied().collect();
+            sector_normal(center, &first).normalize_or_zero()
+                + sector_normal(center, &second).normalize_or_zero()
+        }
+        _ => DVec3::ZERO,
+    };
+    n.try_normalize()
+        .unwrap_or_else(|| ring_fan_normal(center, ring, nb.boundary).normalize_or_zero())
+}
+
+/// `(Σ cos(2πj/n) v_j) × (Σ sin(2πj/n) v_j)`, as [`loop_scheme::interior_tangents`] gives,
+/// without building the masks.
+fn interior_normal(ring: &[DVec3]) -> DVec3 {
+    let n = ring.len();
+    let (mut t1, mut t2) = (DVec3::ZERO, DVec3::ZERO);
+    if n == 6 {
+        // The regular valence: cos and sin of multiples of 60°.
+        const C: [f64; 6] = [1.0, 0.5, -0.5, -1.0, -0.5, 0.5];
+        const S: f64 = 0.866_025_403_784_438_6;
+        const SN: [f64; 6] = [0.0, S, S, 0.0, -S, -S];
+        for j in 0..6 {
+            t1 += C[j] * ring[j];
+            t2 += SN[j] * ring[j];
+        }
+    } else {
+        for (j, &r) in ring.iter().enumerate() {
+            let (s, c) = (std::f64::consts::TAU * j as f64 / n as f64).sin_cos();
+            t1 += c * r;
+            t2 += s * r;
+        }
+    }
+    t1.cross(t2)
+}
+
+fn sector_normal(center: DVec3, sector: &[DVec3]) -> DVec3 {
+    match loop_scheme::sector_tangents(sector.len()) {
+        Some(t) => apply_tangents(&t, center, sector),
+        None => DVec3::ZERO,
+    }
+}
+
+/// The area-weighted normal of the faces `(center, r_j, r_{j+1})` (unnormalised; the last
+/// face wraps round unless the ring is open).
+pub fn ring_fan_normal(center: DVec3, ring: &[DVec3], open: bool) -> DVec3 {
+    let n = ring.len();
+    let faces = if open { n.saturating_sub(1) } else { n };
+    (0..faces)
+        .map(|j| (ring[j] - center).cross(ring[(j + 1) % n] - center))
+        .sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::neighbourhood::RingValues;
+
+    #[test]
+    fn the_fast_paths_agree_with_the_masks() {
+        for n in 3..=12 {
+            let ring: Vec<DVec3> = (0..n)
+                .map(|j| {
+                    let a = std::f64::consts::TAU * j as f64 / n as f64;
+                    DVec3::new(a.cos(), a.sin(), 0.1 * (j % 3) as f64)
+                })
+                .collect();
+            let v = RingValues {
+                centre: DVec3::new(0.1, -0.2, 0.3),
+                ring: &ring,
+                description: VertexNeighbourhood::smooth(n),
+            };
+            let mut scratch = Vec::new();
+            let fast = vertex_point(Scheme::Loop, &v, &mut scratch);
+            let mask = loop_scheme::vertex_point(&VertexNeighbourhood::smooth(n)).apply(v.centre, &ring);
+            assert!((fast - mask).length() < 1e-15, "n = {n}");
+            assert_eq!(vertex_point(Scheme::Butterfly, &v, &mut scratch), v.centre);
+            assert!((beta(n) - loop_scheme::beta(n)).abs() == 0.0);
+        }
+        assert_eq!(beta(100), loop_scheme::beta(100));
+    }
+}
