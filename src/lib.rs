@@ -9,7 +9,9 @@
 //! | [`mesh_input`] | reading a mesh file and building its half-edge mesh, with the report |
 //! | [`exit`] | exit codes and the error type that carries one |
 //! | [`scene`] | the scene file (TOML): types, defaults, validation, errors with file:line:column |
-//! | [`job`] | one render job: load, build, subdivide for the camera, trace, statistics |
+//! | [`job`] | one render job: load, plan (within the memory budget), subdivide, trace |
+//! | [`stats`] | what a job reports: seconds per phase, figures per object, peak memory |
+//! | [`progress`] | one line per phase on a terminal (refine, tessellate, BVH, trace) |
 //! | [`output`] | safe output files: never an input, no surprise overwrite, atomic rename |
 //! | [`memory`] | the memory budget and estimates that let a job refuse before it runs out |
 //!
@@ -30,4 +32,6 @@ pub mod job;
 pub mod memory;
 pub mod mesh_input;
 pub mod output;
+pub mod progress;
 pub mod scene;
+pub mod stats;

@@ -32,9 +32,9 @@ fn every_example_in_the_scene_format_page_parses() {
         let scene = result.unwrap_or_else(|e| panic!("example {i}: {e:#}\n{text}"));
         for o in &scene.config.objects {
             assert!(
-                scene.resolve(&o.mesh).exists(),
+                scene.resolve(o.mesh.get_ref()).exists(),
                 "example {i}: {}",
-                o.mesh.display()
+                o.mesh.get_ref().display()
             );
         }
     }

@@ -61,13 +61,13 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
     }
     let scene = Scene::load(&args.scene, &args.sets).map_err(CliError::bad_input)?;
     let mut layers = Vec::new();
-    for name in args.layers.iter().chain(&scene.config.output.layers) {
-        let layer = subtrace_render::Layer::from_name(name).ok_or_else(|| {
-            CliError::bad_input(anyhow!(
-                "unknown layer '{name}': expected one of {}",
-                crate::scene::LAYER_NAMES.join(", ")
-            ))
-        })?;
+    for name in &args.layers {
+        let layer = crate::scene::layer_by_name(name).map_err(CliError::bad_input)?;
+        if !layers.contains(&layer) {
+            layers.push(layer);
+        }
+    }
+    for &layer in &scene.config.output.layers {
         if !layers.contains(&layer) {
             layers.push(layer);
         }
@@ -94,7 +94,7 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
         .config
         .objects
         .iter()
-        .map(|o| scene.resolve(&o.mesh))
+        .map(|o| scene.resolve(o.mesh.get_ref()))
         .collect();
     let mut inputs: Vec<&std::path::Path> = mesh_paths.iter().map(PathBuf::as_path).collect();
     inputs.push(&args.scene);

@@ -9,7 +9,7 @@ use plotters::coord::CoordTranslate;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use subtrace::job::PhaseTimes;
+use subtrace::stats::PhaseTimes;
 
 use crate::image_diff::Rgb8;
 use crate::scene_run::SceneResult;

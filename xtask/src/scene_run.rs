@@ -5,9 +5,10 @@ use std::path::Path;
 
 use anyhow::Context;
 use serde::Serialize;
-use subtrace::job::{self, RenderStats};
+use subtrace::job;
 use subtrace::memory::uniform_render_estimate_bytes;
 use subtrace::scene::Scene;
+use subtrace::stats::{self, RenderStats};
 use subtrace_render::{Film, Layer};
 
 use crate::image_diff::{Difference, Rgb8, compare, difference_image};
@@ -98,7 +99,7 @@ pub struct SceneResult {
 ///
 /// A bad scene or a failed render.
 pub fn render(scene: &Scene) -> anyhow::Result<(RenderStats, Film, u64)> {
-    job::reset_peak_memory();
+    stats::reset_peak_memory();
     let mark = crate::heap_peak::mark();
     let r = job::run(scene).map_err(|e| e.error)?;
     Ok((r.stats, r.film, mark.peak_above()))
@@ -208,8 +209,8 @@ pub fn run_entry(
     };
     if let Some(l) = level {
         let mut s = scene.clone();
-        s.config.subdivision.mode = "uniform".into();
-        s.config.subdivision.levels = l;
+        s.config.subdivision.mode = subtrace::scene::Mode::Uniform;
+        s.config.subdivision.levels = toml::Spanned::new(0..0, l);
         let (stats, ufilm, heap) =
             render(&s).with_context(|| format!("{} (uniform)", entry.name))?;
         uniform.heap_peak_bytes = Some(heap);
@@ -275,7 +276,7 @@ pub fn run_entry(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use subtrace::job::{ObjectStats, PhaseTimes};
+    use subtrace::stats::{ObjectStats, PhaseTimes};
 
     fn stats(base: usize, deepest: u8) -> RenderStats {
         RenderStats {

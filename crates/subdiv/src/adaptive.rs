@@ -185,6 +185,17 @@ impl AdaptiveRefiner {
     /// Each leaf's `P` is evaluated once, in the pass after it is made; a second call with
     /// another view therefore refines nothing more. Use one refiner per frame.
     pub fn refine<V: View>(&mut self, view: &V) -> RefineStats {
+        self.refine_observed(view, |_| {})
+    }
+
+    /// As [`AdaptiveRefiner::refine`], calling `after_pass` with each pass's figures as it
+    /// ends (for progress reports; the leaves after the pass are its `leaves` plus three
+    /// per split).
+    pub fn refine_observed<V: View>(
+        &mut self,
+        view: &V,
+        mut after_pass: impl FnMut(&IterationStats),
+    ) -> RefineStats {
         let mut stats = RefineStats {
             base_triangles: self.growth.hierarchy.base_count(),
             ..RefineStats::default()
@@ -194,7 +205,8 @@ impl AdaptiveRefiner {
         loop {
             let t0 = Instant::now();
             let fresh = std::mem::take(&mut self.growth.fresh);
-            let selection = predicate.select(&self.growth.hierarchy, &fresh, self.options.max_level);
+            let selection =
+                predicate.select(&self.growth.hierarchy, &fresh, self.options.max_level);
             drop(fresh);
             stats.held_at_max_level += selection.held_at_max_level;
             stats.time_predicate += t0.elapsed();
@@ -211,13 +223,15 @@ impl AdaptiveRefiner {
             let leaves = self.growth.leaves;
             let (counts, stopped) = self.growth.split_local_areas(&selected);
             stats.time_split += t1.elapsed();
-            stats.iterations.push(IterationStats {
+            let it = IterationStats {
                 leaves,
                 selected: selected.len(),
                 split: counts.split,
                 redundancy: counts.split.saturating_sub(selected.len()),
                 closure: counts.closure,
-            });
+            };
+            after_pass(&it);
+            stats.iterations.push(it);
             if stopped {
                 stats.stop = StopReason::MaxTriangles;
                 break;

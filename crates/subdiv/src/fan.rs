@@ -145,7 +145,10 @@ impl EdgeNeighbours<DVec3> for FanEdge<'_> {
         self.fan.crease[self.j]
     }
     fn ends(&self) -> (DVec3, DVec3) {
-        (self.h.pos(self.fan.center), self.h.pos(self.fan.ring[self.j]))
+        (
+            self.h.pos(self.fan.center),
+            self.h.pos(self.fan.ring[self.j]),
+        )
     }
     fn opposite(&self) -> Option<(DVec3, DVec3)> {
         let n = self.fan.ring.len();

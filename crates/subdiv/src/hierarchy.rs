@@ -410,7 +410,6 @@ impl Hierarchy {
         (u != NONE).then_some(u)
     }
 
-
     /// Links `t`'s new children with the children of its split neighbours and with each
     /// other, and sets their boundary and crease bits. Children must already be pushed.
     pub(crate) fn link_children(&mut self, t: u32) {

@@ -32,7 +32,8 @@ pub fn angular_size(h: &Hierarchy, tri: &Tri, eye: DVec3) -> f64 {
 }
 
 fn corner_directions(h: &Hierarchy, tri: &Tri, eye: DVec3) -> [DVec3; 3] {
-    tri.v.map(|lv| (h.identity(lv).limit - eye).normalize_or_zero())
+    tri.v
+        .map(|lv| (h.identity(lv).limit - eye).normalize_or_zero())
 }
 
 /// Whether `ε(t) > ε_d`, given `cos ε_d`: some pair of corner directions is further apart.

@@ -5,7 +5,7 @@
 
 use glam::DVec3;
 
-use crate::fan::{Patch, PatchEdge, FanVertex};
+use crate::fan::{FanVertex, Patch, PatchEdge};
 use crate::hierarchy::{Hierarchy, LevelVertex, NONE, Tri, Vertex};
 use crate::limit::edge_point_limit;
 use crate::stencil;

@@ -17,7 +17,8 @@ use crate::scheme::{Scheme, VertexKind, VertexNeighbourhood};
 /// Loop's `beta(n)`, tabulated for the valences meshes have.
 fn beta(n: usize) -> f64 {
     static TABLE: OnceLock<[f64; 64]> = OnceLock::new();
-    let t = TABLE.get_or_init(|| std::array::from_fn(|n| if n == 0 { 0.0 } else { loop_scheme::beta(n) }));
+    let t = TABLE
+        .get_or_init(|| std::array::from_fn(|n| if n == 0 { 0.0 } else { loop_scheme::beta(n) }));
     t.get(n).copied().unwrap_or_else(|| loop_scheme::beta(n))
 }
 
@@ -50,9 +51,9 @@ pub fn vertex_point<A: Attribute>(
         Scheme::Loop => {
             if n.is_smooth_interior() {
                 // (1 − nβ) v + β Σ v_j, without gathering the ring.
-                let (sum, count) = n
-                    .ring()
-                    .fold((A::zero(), 0usize), |(s, k), r| (s.add_scaled(r, 1.0), k + 1));
+                let (sum, count) = n.ring().fold((A::zero(), 0usize), |(s, k), r| {
+                    (s.add_scaled(r, 1.0), k + 1)
+                });
                 let b = beta(count);
                 return A::zero()
                     .add_scaled(centre, 1.0 - count as f64 * b)
@@ -264,7 +265,8 @@ mod tests {
             };
             let mut scratch = Vec::new();
             let fast = vertex_point(Scheme::Loop, &v, &mut scratch);
-            let mask = loop_scheme::vertex_point(&VertexNeighbourhood::smooth(n)).apply(v.centre, &ring);
+            let mask =
+                loop_scheme::vertex_point(&VertexNeighbourhood::smooth(n)).apply(v.centre, &ring);
             assert!((fast - mask).length() < 1e-15, "n = {n}");
             assert_eq!(vertex_point(Scheme::Butterfly, &v, &mut scratch), v.centre);
             assert!((beta(n) - loop_scheme::beta(n)).abs() == 0.0);

@@ -382,7 +382,11 @@ fn loop_even<A: Attribute>(parent: &Level, values: &[A], out: &mut Vec<A>) {
     let mut scratch: Vec<A> = Vec::new();
     for v in mesh.vertices() {
         let point = if no_tags && !mesh.is_boundary_vertex(v) {
-            stencil::vertex_point(Scheme::Loop, &SmoothVertex { mesh, v, values }, &mut scratch)
+            stencil::vertex_point(
+                Scheme::Loop,
+                &SmoothVertex { mesh, v, values },
+                &mut scratch,
+            )
         } else {
             star.gather(mesh, &parent.creases, v);
             let n = StarVertex {

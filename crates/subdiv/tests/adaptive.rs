@@ -240,7 +240,8 @@ fn after_refinement_no_leaf_satisfies_p_unless_a_budget_stopped_it() {
                     );
                     if stats.stop == StopReason::MaxLevel {
                         assert_eq!(
-                            tri.level(), max_level,
+                            tri.level(),
+                            max_level,
                             "{name}: only max-level leaves may satisfy P"
                         );
                     }
@@ -382,11 +383,11 @@ fn random_splits_need_the_closure_and_it_keeps_every_invariant() {
             let u = refine_uniform(&mesh, scheme, usize::from(deepest), &Creases::none());
             for (ti, tri) in h.tris() {
                 let level = &u.levels()[usize::from(tri.level())].mesh;
-                let want =
-                    level.face_vertices(subtrace_mesh::FaceId(h.canonical_index(ti) as u32));
+                let want = level.face_vertices(subtrace_mesh::FaceId(h.canonical_index(ti) as u32));
                 for (&lv, &w) in tri.corners().iter().zip(&want) {
                     assert!(
-                        (h.position(lv).unwrap() - level.position(w)).length() < 1e-12 * bbox(&mesh).1,
+                        (h.position(lv).unwrap() - level.position(w)).length()
+                            < 1e-12 * bbox(&mesh).1,
                         "{name}"
                     );
                 }
@@ -429,8 +430,15 @@ fn tessellations_export_to_obj_and_ply_with_levels() {
     std::fs::create_dir_all(&dir).unwrap();
     for ext in ["obj", "ply"] {
         let path = dir.join(format!("t.{ext}"));
-        io::write_tessellation(&path, &t.positions, &t.triangles, &t.levels, &t.base, "test")
-            .unwrap();
+        io::write_tessellation(
+            &path,
+            &t.positions,
+            &t.triangles,
+            &t.levels,
+            &t.base,
+            "test",
+        )
+        .unwrap();
         let back = io::read_mesh(&path).unwrap();
         assert_eq!(back.triangles, t.triangles);
         assert_eq!(back.positions.len(), t.positions.len());

@@ -211,7 +211,11 @@ pub fn write_tessellation(
     comment: &str,
 ) -> std::io::Result<()> {
     assert_eq!(levels.len(), triangles.len(), "one level per triangle");
-    assert_eq!(base.len(), triangles.len(), "one base triangle per triangle");
+    assert_eq!(
+        base.len(),
+        triangles.len(),
+        "one base triangle per triangle"
+    );
     let levels: Vec<i32> = levels.iter().map(|&l| i32::from(l)).collect();
     let base: Vec<i32> = base.iter().map(|&b| b as i32).collect();
     let props = [
