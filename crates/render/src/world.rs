@@ -105,9 +105,9 @@ pub struct World {
     pub materials: Vec<Material>,
     /// The lights.
     pub lights: Vec<Light>,
-    /// Ambient light (linear RGB), added to every surface's diffuse colour.
+    /// Ambient light (linear RGB), added to every surface's diffuse colour. Default: 0.05 grey.
     pub ambient: Rgb,
-    /// The background colour (linear RGB).
+    /// The background colour (linear RGB). Default: `[0.1, 0.11, 0.13]`, a dark blue-grey.
     pub background: Rgb,
     /// How many mirror bounces at most. Default 2.
     pub max_depth: u32,
@@ -120,7 +120,7 @@ impl Default for World {
             materials: vec![Material::default()],
             lights: Vec::new(),
             ambient: [0.05; 3],
-            background: [0.0; 3],
+            background: [0.1, 0.11, 0.13],
             max_depth: 2,
         }
     }

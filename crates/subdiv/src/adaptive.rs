@@ -23,7 +23,7 @@ use crate::view::View;
 /// Options of [`AdaptiveRefiner`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct AdaptiveOptions {
-    /// No triangle is split beyond this level. Default: 16.
+    /// No triangle is split beyond this level. Default: 12.
     pub max_level: u8,
     /// Refinement stops once the leaves reach this many triangles. Default: 20 million
     /// (about 3.6 GB of hierarchy and tessellation at the measured ~180 bytes per triangle).
@@ -37,7 +37,7 @@ pub struct AdaptiveOptions {
 impl Default for AdaptiveOptions {
     fn default() -> Self {
         Self {
-            max_level: 16,
+            max_level: 12,
             cull_back_facing: false,
             max_triangles: 20_000_000,
         }
