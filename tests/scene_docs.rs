@@ -49,7 +49,11 @@ fn with_key(section: &str, key: &str, value: &str) -> String {
     let line = format!("{key} = {value}\n");
     match section {
         "[camera]" => BASE.replacen("[camera]\n", &format!("[camera]\n{line}"), 1),
-        "[[objects]]" => BASE.replacen("mesh = \"m.obj\"\n", &format!("mesh = \"m.obj\"\n{line}"), 1),
+        "[[objects]]" => BASE.replacen(
+            "mesh = \"m.obj\"\n",
+            &format!("mesh = \"m.obj\"\n{line}"),
+            1,
+        ),
         "[objects.material]" => BASE.replacen(
             "mesh = \"m.obj\"\n",
             &format!("mesh = \"m.obj\"\n[objects.material]\n{line}"),
@@ -80,8 +84,14 @@ fn every_default_in_the_scene_format_tables_is_the_codes() {
             continue;
         }
         // "`width`, `height`" with "`640`, `480`": one default per key.
-        let keys: Vec<&str> = cells[1].split("`, `").map(|k| k.trim_matches('`')).collect();
-        let defaults: Vec<&str> = cells[2].split("`, `").map(|d| d.trim_matches('`')).collect();
+        let keys: Vec<&str> = cells[1]
+            .split("`, `")
+            .map(|k| k.trim_matches('`'))
+            .collect();
+        let defaults: Vec<&str> = cells[2]
+            .split("`, `")
+            .map(|d| d.trim_matches('`'))
+            .collect();
         if keys.len() != defaults.len() || !cells[2].starts_with('`') {
             continue; // "required", "none", "the scene's": no value to compare
         }

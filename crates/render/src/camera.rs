@@ -247,6 +247,7 @@ impl<'a> View for &'a Camera {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use subtrace_subdiv::View;
 
     #[test]
     fn projection_round_trips_for_both_cameras() {
@@ -275,6 +276,109 @@ mod tests {
             let (o, d) = c.ray(40.0, 30.0);
             assert!((o + d * (DVec3::ZERO - o).dot(d) - DVec3::ZERO).length() < 1e-9);
         }
+    }
+
+    fn camera(samples: u32) -> Camera {
+        camera_with(samples, Projection::Pinhole { fov_y_deg: 40.0 })
+    }
+
+    fn camera_with(samples: u32, projection: Projection) -> Camera {
+        let mut c = Camera::new(
+            DVec3::new(0.0, 0.0, 5.0),
+            DVec3::ZERO,
+            DVec3::Y,
+            projection,
+            64,
+            48,
+        )
+        .unwrap();
+        c.samples = samples;
+        c
+    }
+
+    #[test]
+    fn ray_sets_find_the_pixels_of_boxes_in_view_and_none_behind_or_aside() {
+        let c = camera(1);
+        let all = (&c).rays();
+        let small = BoundingVolume::of_points([DVec3::splat(-0.05), DVec3::splat(0.05)]).unwrap();
+        let r = all.restrict(&small).expect("the centre box is seen");
+        assert!(
+            r.rect.len() < 16 && r.rect.x0 <= 32 && r.rect.x1 >= 32,
+            "{r:?}"
+        );
+        let behind =
+            BoundingVolume::of_points([DVec3::new(0.0, 0.0, 6.0), DVec3::new(0.1, 0.1, 6.1)])
+                .unwrap();
+        assert!(all.restrict(&behind).is_none());
+        let off =
+            BoundingVolume::of_points([DVec3::new(10.0, 0.0, 0.0), DVec3::new(10.1, 0.1, 0.1)])
+                .unwrap();
+        assert!(all.restrict(&off).is_none());
+        // A box around the eye is hit by every ray.
+        let around =
+            BoundingVolume::of_points([DVec3::new(-1.0, -1.0, 4.0), DVec3::new(1.0, 1.0, 6.0)])
+                .unwrap();
+        assert_eq!(all.restrict(&around).unwrap().rect.len(), 64 * 48);
+        assert!(((&c).angular_resolution() - 40f64.to_radians() / 48.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn restricted_ray_sets_keep_every_sample_ray_that_hits_the_volume() {
+        // Random boxes with slabs, near and far, small and large, against a brute-force scan
+        // of every pixel's sample rays: no hitting ray is dropped, and "none" is exact.
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut unit = || {
+            state = hash(state);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut hit_sets, mut empty_sets) = (0, 0);
+        let projections = [
+            Projection::Pinhole { fov_y_deg: 40.0 },
+            Projection::Orthographic { height: 3.0 },
+        ];
+        for (samples, projection) in [
+            (1, projections[0]),
+            (2, projections[0]),
+            (1, projections[1]),
+        ] {
+            let c = camera_with(samples, projection);
+            for _ in 0..200 {
+                let centre = DVec3::new(4.0 * unit() - 2.0, 3.0 * unit() - 1.5, 6.0 * unit() - 4.0);
+                let size = 0.01 + unit().powi(3) * 2.0;
+                let p: Vec<DVec3> = (0..4)
+                    .map(|_| centre + size * DVec3::new(unit() - 0.5, unit() - 0.5, unit() - 0.5))
+                    .collect();
+                let n = DVec3::new(unit() - 0.5, unit() - 0.5, unit() - 0.5).normalize();
+                let vol = BoundingVolume::of_points(p.iter().copied())
+                    .unwrap()
+                    .with_slab(n, p.iter().copied());
+                let got = (&c).rays().restrict(&vol);
+                for y in 0..c.height {
+                    for x in 0..c.width {
+                        let hits = c.sample_offsets(x, y).any(|(dx, dy)| {
+                            let (o, d) = c.ray(f64::from(x) + dx, f64::from(y) + dy);
+                            vol.ray_interval(o, d, f64::INFINITY).is_some()
+                        });
+                        if hits {
+                            let r = got.expect("a hitting ray, so a set").rect;
+                            assert!(
+                                (r.x0..r.x1).contains(&x) && (r.y0..r.y1).contains(&y),
+                                "pixel ({x}, {y}) hits {vol:?} but lies outside {r:?}"
+                            );
+                        }
+                    }
+                }
+                if got.is_some() {
+                    hit_sets += 1;
+                } else {
+                    empty_sets += 1;
+                }
+            }
+        }
+        assert!(
+            hit_sets > 50 && empty_sets > 50,
+            "{hit_sets} hit, {empty_sets} empty"
+        );
     }
 
     #[test]

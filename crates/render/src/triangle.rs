@@ -140,22 +140,92 @@ mod tests {
         assert!(r.intersect(a, b, c, 0.0, 0.5).is_none(), "beyond t_max");
     }
 
+    /// `x` and the `n` f32 values either side of it.
+    fn ulps_around(x: f32, n: u32) -> Vec<f32> {
+        let (mut lo, mut hi) = (x, x);
+        let mut out = vec![x];
+        for _ in 0..n {
+            lo = lo.next_down();
+            hi = hi.next_up();
+            out.extend([lo, hi]);
+        }
+        out
+    }
+
+    /// The hits of ray `r` on `tris`: none may be missing where the union is hit, and every
+    /// hit of the same ray must be at the same distance (to rounding).
+    fn hits(r: &PreparedRay, tris: &[[Vec3; 3]]) -> Vec<f32> {
+        tris.iter()
+            .filter_map(|[a, b, c]| r.intersect(*a, *b, *c, 0.0, f32::INFINITY))
+            .map(|h| h.t)
+            .collect()
+    }
+
+    fn assert_one_or_both_at_the_same_t(r: &PreparedRay, tris: &[[Vec3; 3]], what: &str) {
+        let t = hits(r, tris);
+        assert!(!t.is_empty(), "{what}: the ray escaped ({r:?})");
+        let (lo, hi) = t.iter().fold((f32::INFINITY, 0.0f32), |(lo, hi), &t| {
+            (lo.min(t), hi.max(t))
+        });
+        assert!(hi - lo <= 4.0 * f32::EPSILON * hi, "{what}: hits at {t:?}");
+    }
+
     #[test]
-    fn a_ray_through_a_shared_edge_hits_exactly_one_or_both_never_neither() {
-        // Two triangles sharing the diagonal of the unit square; rays along the diagonal.
-        let (p0, p1, p2, p3) = (Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y);
-        for i in 0..1000 {
-            let s = i as f32 / 1000.0;
-            let r = PreparedRay::new(Vec3::new(s, s, 3.0), Vec3::new(0.001 * s, -0.0007, -1.0));
-            let h1 = r.intersect(p0, p1, p2, 0.0, f32::INFINITY).is_some();
-            let h2 = r.intersect(p0, p2, p3, 0.0, f32::INFINITY).is_some();
-            let inside = {
-                let x = s + 0.001 * s * 3.0;
-                let y = s - 0.0007 * 3.0;
-                (0.0..=1.0).contains(&x) && (0.0..=1.0).contains(&y)
-            };
-            if inside {
-                assert!(h1 || h2, "ray {i} escaped through the shared edge");
+    fn a_ray_through_a_shared_edge_hits_one_or_both_at_the_same_t_never_neither() {
+        // Two triangles sharing the diagonal (0,0)-(1,1) of the unit square, folded a little
+        // so they are not coplanar; rays aimed exactly at points of the diagonal and a few
+        // ULPs either side of it, straight down and obliquely.
+        let (p0, p1, p2, p3) = (
+            Vec3::ZERO,
+            Vec3::new(1.0, 0.0, 0.1),
+            Vec3::new(1.0, 1.0, 0.0),
+            Vec3::new(0.0, 1.0, -0.05),
+        );
+        let tris = [[p0, p1, p2], [p0, p2, p3]];
+        let mut rays = 0;
+        for i in 1..200 {
+            let s = i as f32 / 200.0;
+            for x in ulps_around(s, 3) {
+                for y in ulps_around(s, 3) {
+                    // On the edge: z = 0 there (both triangles contain it).
+                    let on = Vec3::new(x, y, 0.0);
+                    let down = PreparedRay::new(on + Vec3::Z * 2.0, -Vec3::Z);
+                    assert_one_or_both_at_the_same_t(&down, &tris, "straight down");
+                    for origin in [Vec3::new(-0.7, 2.1, 3.0), Vec3::new(1.9, -0.4, -2.5)] {
+                        let r = PreparedRay::new(origin, on - origin);
+                        assert_one_or_both_at_the_same_t(&r, &tris, "oblique");
+                    }
+                    rays += 3;
+                }
+            }
+        }
+        assert!(rays > 25_000);
+    }
+
+    #[test]
+    fn a_ray_through_a_shared_vertex_hits_one_of_its_triangles_never_none() {
+        // Six triangles around an interior vertex, not at the origin and not coplanar; rays
+        // aimed exactly at the vertex and a few ULPs around it.
+        let c = Vec3::new(0.1, -0.2, 0.05);
+        let ring: Vec<Vec3> = (0..6)
+            .map(|k| {
+                let a = std::f32::consts::TAU * k as f32 / 6.0 + 0.3;
+                c + Vec3::new(a.cos(), a.sin(), 0.2 * (k % 2) as f32 - 0.1)
+            })
+            .collect();
+        let tris: Vec<[Vec3; 3]> = (0..6).map(|k| [c, ring[k], ring[(k + 1) % 6]]).collect();
+        for x in ulps_around(c.x, 4) {
+            for y in ulps_around(c.y, 4) {
+                let at = Vec3::new(x, y, c.z);
+                for origin in [
+                    at + Vec3::Z,
+                    Vec3::new(0.9, 1.3, 2.0),
+                    Vec3::new(-1.1, 0.4, -1.7),
+                    Vec3::new(0.1, -0.2, 3.0),
+                ] {
+                    let r = PreparedRay::new(origin, at - origin);
+                    assert_one_or_both_at_the_same_t(&r, &tris, "at the vertex");
+                }
             }
         }
     }

@@ -29,8 +29,8 @@ pub struct AdaptiveOptions {
     /// (about 3.6 GB of hierarchy and tessellation at the measured ~180 bytes per triangle).
     pub max_triangles: usize,
     /// Beyond the paper: on a closed mesh, do not refine a leaf whose patch faces wholly
-    /// away from the eye (see [`crate::predicate::faces_away`]). Off by default: shadow and mirror rays still
-    /// see the back of a surface.
+    /// away from the eye (a normal-cone test, `docs/algorithm.md`, "Back-face culling").
+    /// Off by default: shadow and mirror rays still see the back of a surface.
     pub cull_back_facing: bool,
 }
 

@@ -14,28 +14,34 @@
 //!   `L_{j+1} − L_j`, `j > k`. Each correction is the interpolant of the *details* of level
 //!   `j + 1` (edge point minus edge midpoint), so every descendant vertex lies in the box of
 //!   those six points grown by `Σ_{j>k} δ_j`, where `δ_j` bounds the details at level `j+1`
-//!   inside `t`. The butterfly reproduces polynomials up to degree three on regular meshes,
-//!   so its details contract like `4^{-j}` there, and more slowly (yet, for C¹ valences,
-//!   below `1/2`) near extraordinary vertices. We take `δ_{k+i} ≤ ρ^i δ*` with
-//!   `ρ = 1/2` and `δ*` twice the largest detail of `t`'s own edges at level `k + 1`, and
-//!   grow the box by `δ* ρ/(1 − ρ) = δ*`. This contraction is an assumption about the
-//!   scheme, not a theorem for every valence; `tests/bounds.rs` checks the volume against
-//!   uniform subdivision five levels deeper on random meshes with extraordinary vertices,
-//!   boundaries and creases.
+//!   inside `t`. The stencils of those details reach beyond `t` (the ten-point stencil's
+//!   wings, the `K`-rules' whole rings), so `δ*` is twice the largest detail over every edge
+//!   of `t`'s 1-ring at level `k + 1`, not of `t`'s own three edges: a flat triangle beside a
+//!   sharp feature has small details of its own and large ones coming. The butterfly
+//!   reproduces polynomials up to degree three on regular meshes, so its details contract
+//!   like `4^{-j}` there, and more slowly (yet, for C¹ valences, below `1/2`) near
+//!   extraordinary vertices. We take `δ_{k+i} ≤ ρ^i δ*` with `ρ = 1/2` and grow the box by
+//!   `δ* ρ/(1 − ρ) = δ*`. This contraction is an assumption about the scheme, not a theorem
+//!   for every valence; `tests/bounds.rs` checks the volume against uniform subdivision
+//!   several levels deeper on random meshes with extraordinary vertices, boundaries and
+//!   creases, and on the shipped meshes (valences up to 16, fandisk's sharp features, which
+//!   broke a volume grown by `t`'s own details alone: 190 of its 12946 triangles, by up to
+//!   1.7 % of the box).
 //!
 //! [`patch_volume`] makes `B(t)` of a triangle from its corner fans by these rules;
 //! `docs/algorithm.md` ("Bounding volumes") gives the arguments.
 
 use glam::DVec3;
 
-use crate::fan::{Patch, PatchEdge};
+use crate::fan::{Fan, Patch, PatchEdge};
 use crate::hierarchy::{Hierarchy, Tri};
 use crate::scheme::Scheme;
-use crate::stencil;
+use crate::stencil::{self, ButterflyMasks};
 
 /// `B(t)` of a triangle `tri` of `h` whose corner fans `patch` holds (complete at its
-/// level), by the rule of its scheme (module docs).
-pub fn patch_volume(h: &Hierarchy, tri: &Tri, patch: &mut Patch) -> BoundingVolume {
+/// level), by the rule of its scheme (module docs). `None` when the butterfly's rule needs a
+/// fan that does not exist at this level (the caller then takes an ancestor's volume).
+pub fn patch_volume(h: &Hierarchy, tri: &Tri, patch: &mut Patch) -> Option<BoundingVolume> {
     let corners = tri.v.map(|lv| h.pos(lv));
     match h.scheme {
         Scheme::Loop => {
@@ -48,31 +54,76 @@ pub fn patch_volume(h: &Hierarchy, tri: &Tri, patch: &mut Patch) -> BoundingVolu
                 )
             };
             let vol = BoundingVolume::of_points(points()).expect("three corners");
-            match (corners[1] - corners[0])
-                .cross(corners[2] - corners[0])
-                .try_normalize()
-            {
-                Some(n) => vol.with_slab(n, points()),
-                None => vol,
-            }
+            Some(
+                match (corners[1] - corners[0])
+                    .cross(corners[2] - corners[0])
+                    .try_normalize()
+                {
+                    Some(n) => vol.with_slab(n, points()),
+                    None => vol,
+                },
+            )
         }
         Scheme::Butterfly => {
-            let mut detail: f64 = 0.0;
             let mut pts = corners.to_vec();
-            let Patch { fans, masks } = patch;
+            let Patch {
+                fans,
+                masks,
+                scratch,
+            } = patch;
             for j in 0..3 {
                 let edge = PatchEdge { h, tri, fans, j };
-                let e: DVec3 = stencil::butterfly_edge_point(&edge, masks);
-                detail = detail.max((e - 0.5 * (corners[j] + corners[(j + 1) % 3])).length());
-                pts.push(e);
+                pts.push(stencil::butterfly_edge_point(&edge, masks));
             }
-            // δ* = 2 × the largest detail; the later details sum to at most δ* ρ/(1 − ρ)
-            // with ρ = 1/2 (module docs).
-            BoundingVolume::of_points(pts)
-                .expect("six points")
-                .grown(2.0 * detail)
+            // δ* = 2 × the largest detail of the 1-ring's edges; the later details sum to at
+            // most δ* ρ/(1 − ρ) with ρ = 1/2 (module docs).
+            let detail = ring_detail(h, fans, masks, scratch)?;
+            Some(
+                BoundingVolume::of_points(pts)
+                    .expect("six points")
+                    .grown(2.0 * detail),
+            )
         }
     }
+}
+
+/// The largest butterfly detail (edge point minus edge midpoint) over every edge of the
+/// triangles of `fans` (a triangle's 1-ring), or `None` if the fans of an edge's ends do not
+/// exist at this level. `scratch` holds those fans.
+fn ring_detail(
+    h: &Hierarchy,
+    fans: &[Fan; 3],
+    masks: &mut ButterflyMasks,
+    scratch: &mut [Fan; 3],
+) -> Option<f64> {
+    let mut seen: Vec<(u32, u32)> = Vec::with_capacity(48);
+    let mut detail: f64 = 0.0;
+    for fan in fans {
+        for &(ft, _) in &fan.tris {
+            let ring_tri = &h.tris[ft as usize];
+            for j in 0..3 {
+                let (a, b) = (ring_tri.v[j], ring_tri.v[(j + 1) % 3]);
+                let key = (a.min(b), a.max(b));
+                if seen.contains(&key) {
+                    continue;
+                }
+                seen.push(key);
+                let k = (j + 1) % 3;
+                if !scratch[j].gather(h, ft, j) || !scratch[k].gather(h, ft, k) {
+                    return None;
+                }
+                let edge = PatchEdge {
+                    h,
+                    tri: ring_tri,
+                    fans: scratch,
+                    j,
+                };
+                let e: DVec3 = stencil::butterfly_edge_point(&edge, masks);
+                detail = detail.max((e - 0.5 * (h.pos(a) + h.pos(b))).length());
+            }
+        }
+    }
+    Some(detail)
 }
 
 /// A bounding volume: a box, optionally intersected with the slab

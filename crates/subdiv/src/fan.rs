@@ -95,6 +95,8 @@ pub struct Patch {
     pub fans: [Fan; 3],
     /// Butterfly edge masks by kind of edge.
     pub masks: ButterflyMasks,
+    /// Fans of other triangles (the butterfly volume reads its 1-ring's edges).
+    pub scratch: [Fan; 3],
 }
 
 impl Patch {

@@ -42,9 +42,10 @@ pub fn exceeds_angle(h: &Hierarchy, tri: &Tri, eye: DVec3, cos_eps: f64) -> bool
     d[0].dot(d[1]) < cos_eps || d[1].dot(d[2]) < cos_eps || d[2].dot(d[0]) < cos_eps
 }
 
-/// `B(t)` of leaf `t`: from its own 1-ring when its fans are complete, otherwise from its
-/// nearest ancestor's whose are (its parent's always are, by the existence rule): a
-/// sub-patch lies in its parent's patch.
+/// `B(t)` of leaf `t`: from its own 1-ring when its fans are complete (for the butterfly,
+/// the fans of its 1-ring's edges too), otherwise from its nearest ancestor's whose are
+/// (its parent's corner fans always are, by the existence rule): a sub-patch lies in its
+/// parent's patch.
 ///
 /// # Panics
 ///
@@ -58,24 +59,14 @@ pub(crate) fn leaf_volume_with(h: &Hierarchy, t: u32, patch: &mut Patch) -> Boun
     let mut t = t;
     loop {
         let tri = &h.tris[t as usize];
-        if patch.gather(h, t) || tri.parent == NONE {
-            return patch_volume(h, tri, patch);
+        if patch.gather(h, t)
+            && let Some(v) = patch_volume(h, tri, patch)
+        {
+            return v;
         }
-        t = tri.parent;
+        // Level 0 is the whole base mesh: every fan there exists.
+        t = tri.parent().expect("a base triangle's volume exists");
     }
-}
-
-/// Whether the patch of leaf `t` faces wholly away from `eye`, as back-face culling (beyond
-/// the paper, [`crate::AdaptiveOptions::cull_back_facing`]) judges it: the control faces of
-/// the 1-ring [`leaf_volume`] uses, against that volume (see [`faces_away_with`]).
-///
-/// # Panics
-///
-/// If `t` is not a triangle of `h`.
-pub fn faces_away(h: &Hierarchy, t: u32, eye: DVec3) -> bool {
-    let mut patch = Patch::default();
-    let volume = leaf_volume_with(h, t, &mut patch);
-    faces_away_with(h, &patch, &volume, eye)
 }
 
 /// Whether the patch whose corner fans `patch` holds faces wholly away from `eye`: the cone
@@ -86,7 +77,7 @@ pub fn faces_away(h: &Hierarchy, t: u32, eye: DVec3) -> bool {
 /// The control faces' normal cone is the usual estimate of the limit patch's normals, not a
 /// proven bound; the test widens it by a quarter, and refuses (returns `false`) when the
 /// cone is wider than 60° or the eye is inside the volume's bounding sphere.
-pub(crate) fn faces_away_with(
+pub(crate) fn faces_away(
     h: &Hierarchy,
     patch: &Patch,
     volume: &BoundingVolume,
@@ -231,7 +222,7 @@ impl<R: RaySet> Predicate<R> {
                 let tri = &h.tris[t as usize];
                 let parent_rays = rays.of_parent(tri)?;
                 let volume = leaf_volume_with(h, t, patch);
-                if cull && faces_away_with(h, patch, &volume, eye) {
+                if cull && faces_away(h, patch, &volume, eye) {
                     return None;
                 }
                 parent_rays.restrict(&volume).map(|sub| (t, sub))

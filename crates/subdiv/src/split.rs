@@ -122,7 +122,7 @@ impl Splitter {
         if let Some(m) = h.shared_midpoint(t, j) {
             return m;
         }
-        let Patch { fans, masks } = &mut self.patch;
+        let Patch { fans, masks, .. } = &mut self.patch;
         let pos = stencil::edge_point(h.scheme, &PatchEdge { h, tri, fans, j }, masks);
         let (limit, normal) = edge_point_limit(h, tri, fans, j, pos, &mut self.scratch);
         let vertex = h.vertices.len() as u32;

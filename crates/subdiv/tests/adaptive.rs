@@ -7,7 +7,7 @@ use glam::DVec3;
 use subtrace_fixtures::{self as fx, data_meshes_dir};
 use subtrace_mesh::{BuildOptions, HalfEdgeMesh, io};
 use subtrace_render::{Camera, Projection};
-use subtrace_subdiv::predicate::{angular_size, faces_away, leaf_volume};
+use subtrace_subdiv::predicate::{angular_size, leaf_volume};
 use subtrace_subdiv::{
     AdaptiveOptions, AdaptiveRefiner, Creases, EverythingView, RaySet, Scheme, StopReason, View,
     refine_uniform,
@@ -145,6 +145,8 @@ fn refined_everywhere_it_is_uniform_subdivision_pushed_to_the_limit() {
             let tess = r.tessellate();
             let u = refine_uniform(&mesh, scheme, usize::from(levels), &Creases::none());
             let limit = u.limit_positions();
+            // Loop: limit normals; butterfly: Gouraud normals of the same triangles.
+            let normals = u.normals();
             let fine = &u.finest().mesh;
             assert_eq!(tess.triangles.len(), fine.num_faces(), "{name}");
             // Leaves are in hierarchy order; map each to its canonical face.
@@ -160,6 +162,12 @@ fn refined_everywhere_it_is_uniform_subdivision_pushed_to_the_limit() {
                     assert!(
                         (got - exp).length() <= 1e-12 * scale,
                         "{name} {scheme:?}: {got} vs {exp}"
+                    );
+                    let n = tess.normals[tess.triangles[k][i] as usize];
+                    let want_n = normals[want[i].idx()];
+                    assert!(
+                        (n - want_n).length() <= 1e-9,
+                        "{name} {scheme:?}: normal {n} vs {want_n}"
                     );
                 }
                 assert_eq!(tess.levels[k], levels);
@@ -453,17 +461,20 @@ fn tessellations_export_to_obj_and_ply_with_levels() {
 }
 
 #[test]
-fn back_face_culling_refines_less_and_leaves_no_front_facing_leaf_unrefined() {
-    for name in ["bunny", "icosahedron", "knot1"] {
+fn back_face_culling_refines_less_and_leaves_only_back_facing_surface_unrefined() {
+    // The leaves culling leaves unrefined (P would hold: larger than a pixel, hit by a ray)
+    // must really face away: every limit normal of uniform subdivision two levels below the
+    // cap, on the part of the surface the leaf stands for, points away from the eye.
+    for (name, cap) in [("icosahedron", 5u8), ("bunny", 3), ("knot1", 2)] {
         let mesh = load(name);
         let view = random_view(&mesh, 11, 120);
         let plain = {
-            let mut r = refiner(&mesh, Scheme::Loop, 6);
+            let mut r = refiner(&mesh, Scheme::Loop, cap);
             r.refine(&&view);
             r.leaf_count()
         };
         let options = AdaptiveOptions {
-            max_level: 6,
+            max_level: cap,
             cull_back_facing: true,
             ..Default::default()
         };
@@ -477,18 +488,38 @@ fn back_face_culling_refines_less_and_leaves_no_front_facing_leaf_unrefined() {
         let h = r.hierarchy();
         h.validate().unwrap();
         assert_eq!(r.tessellate().edge_defects(), (0, 0), "{name}");
+        let deep = cap + 2;
+        let u = refine_uniform(&mesh, Scheme::Loop, usize::from(deep), &Creases::none());
+        let (limit, normals) = (u.limit_positions(), u.normals());
+        let fine = &u.finest().mesh;
         let (eye, eps) = ((&view).eye(), (&view).angular_resolution());
-        for (t, tri) in h.tris() {
-            if !tri.is_leaf() || tri.level() >= 6 || angular_size(h, tri, eye) <= eps {
+        let (mut culled, mut checked) = (0, 0);
+        for (t, tri) in h.leaves() {
+            if tri.level() >= cap || angular_size(h, tri, eye) <= eps {
                 continue;
             }
-            let vol = leaf_volume(h, t);
-            let hit = (&view).rays().restrict(&vol).is_some();
-            assert!(
-                !hit || faces_away(h, t, eye),
-                "{name}: front-facing leaf {t} left unrefined ({:?})",
-                stats.stop
-            );
+            if (&view).rays().restrict(&leaf_volume(h, t)).is_none() {
+                continue;
+            }
+            culled += 1;
+            let span = 1u64 << (2 * (deep - tri.level()));
+            let f = h.canonical_index(t);
+            for g in f * span..(f + 1) * span {
+                for v in fine.face_vertices(subtrace_mesh::FaceId(g as u32)) {
+                    let (p, n) = (limit[v.idx()], normals[v.idx()]);
+                    assert!(
+                        n.dot(p - eye) > 0.0,
+                        "{name}: leaf {t} (level {}) left unrefined, yet its surface faces the eye at {p} ({:?})",
+                        tri.level(),
+                        stats.stop
+                    );
+                    checked += 1;
+                }
+            }
         }
+        assert!(
+            culled > 0 && checked > 1000,
+            "{name}: {culled} culled, {checked} checked"
+        );
     }
 }

@@ -1,11 +1,14 @@
 //! Bounding volumes against deep uniform subdivision: for random meshes and triangles at
 //! levels 0..3, every vertex of uniform subdivision five levels deeper that descends from
-//! `t` lies inside `B(t)`. Zero violations over at least 10^5 checks, per scheme.
+//! `t` lies inside `B(t)`. Zero violations over at least 10^5 checks, per scheme; the same on
+//! the shipped meshes (valence up to 16) and for leaves whose volume comes from an ancestor's
+//! 1-ring. And the ray interval of a volume against points sampled along the ray.
 
 use glam::DVec3;
 use proptest::prelude::*;
 use subtrace_fixtures::{self as fx, Soup, proptest_config};
 use subtrace_mesh::{BuildOptions, FaceId, HalfEdgeMesh};
+use subtrace_subdiv::bounds::BoundingVolume;
 use subtrace_subdiv::predicate::leaf_volume;
 use subtrace_subdiv::{
     AdaptiveOptions, AdaptiveRefiner, Creases, EverythingView, Scheme, refine_uniform,
@@ -42,15 +45,25 @@ fn bumpy_grid(amplitude: f64, seed: u64) -> Soup {
     g
 }
 
-/// Checks every triangle at `level` of an everywhere-refined hierarchy; returns the number
-/// of checks.
+/// Checks every triangle at `level` of an everywhere-refined hierarchy against uniform
+/// subdivision five levels deeper; returns the number of checks.
 fn check(
     mesh: &HalfEdgeMesh,
     scheme: Scheme,
     creases: &Creases,
     level: u8,
 ) -> Result<usize, TestCaseError> {
-    let deeper = 5;
+    check_deeper(mesh, scheme, creases, level, 5)
+}
+
+/// As [`check`], `deeper` levels deeper.
+fn check_deeper(
+    mesh: &HalfEdgeMesh,
+    scheme: Scheme,
+    creases: &Creases,
+    level: u8,
+    deeper: u8,
+) -> Result<usize, TestCaseError> {
     let mut r = AdaptiveRefiner::new(
         mesh,
         scheme,
@@ -149,5 +162,135 @@ fn at_least_ten_to_the_five_checks_per_scheme_with_zero_violations() {
             }
         }
         assert!(total >= 100_000, "{scheme:?}: {total} checks");
+    }
+}
+
+fn shipped(name: &str) -> HalfEdgeMesh {
+    let path = fx::data_meshes_dir().join(format!("{name}.obj"));
+    subtrace_mesh::io::read_mesh(&path)
+        .unwrap()
+        .build(&BuildOptions::default())
+        .unwrap()
+        .0
+}
+
+#[test]
+fn volumes_hold_on_the_shipped_meshes_up_to_valence_sixteen() {
+    // The teapot has valence 16 (and boundaries, and a pinch split apart); the mechanical
+    // part has boundaries with "ear" triangles; fandisk has valences 3 to 9.
+    for name in ["teapot", "mech-holes-shark", "fandisk"] {
+        let mesh = shipped(name);
+        let max_valence = mesh.vertices().map(|v| mesh.valence(v)).max().unwrap();
+        if name == "teapot" {
+            assert!(max_valence >= 16, "teapot valence {max_valence}");
+        }
+        // Fandisk's sharp features make the butterfly's details large beside flat
+        // triangles: the volume's growth must come from the whole 1-ring's edges.
+        let creases = [Creases::none(), Creases::by_dihedral_angle(&mesh, 40.0)];
+        for scheme in [Scheme::Loop, Scheme::Butterfly] {
+            for c in &creases[..if name == "fandisk" { 2 } else { 1 }] {
+                let checks = check_deeper(&mesh, scheme, c, 0, 3).unwrap();
+                assert!(checks > 100_000, "{name} {scheme:?}: {checks}");
+            }
+        }
+    }
+}
+
+#[test]
+fn volumes_from_the_parents_ring_hold_for_leaves_whose_own_ring_is_incomplete() {
+    // Random splits leave leaves beside coarser neighbours: their own 1-ring does not exist
+    // at their level, so their volume comes from an ancestor's ring.
+    for (soup, scheme) in [
+        (fx::perturbed(fx::icosphere(1), 3, 0.15), Scheme::Loop),
+        (fx::perturbed(fx::cube(), 4, 0.3), Scheme::Butterfly),
+        (bumpy_grid(0.8, 6), Scheme::Loop),
+        (fx::delaunay_disc(20, 7), Scheme::Butterfly),
+    ] {
+        let mesh = build(&soup);
+        let mut r =
+            AdaptiveRefiner::new(&mesh, scheme, &Creases::none(), AdaptiveOptions::default());
+        let mut rng = fx::Rng::new(9);
+        for _ in 0..40 {
+            let n = r.hierarchy().num_tris() as u64;
+            let pick = (n - 1 - rng.next_u64() % n.min(24)) as u32;
+            let tri = *r.hierarchy().tri(pick).unwrap();
+            if tri.is_leaf() && tri.level() < 3 {
+                r.split_leaf(pick).unwrap();
+            }
+        }
+        let h = r.hierarchy();
+        let deeper = 4;
+        let deepest = h.tris().map(|(_, t)| t.level()).max().unwrap();
+        let u = refine_uniform(
+            &mesh,
+            scheme,
+            usize::from(deepest + deeper),
+            &Creases::none(),
+        );
+        let fine = &u.finest().mesh;
+        let (mut fallback, mut checks) = (0, 0);
+        for (t, tri) in h.leaves() {
+            // A missing interior neighbour means an incomplete ring at this level.
+            let incomplete = (0..3).any(|j| tri.neighbour(j).is_none() && !tri.is_boundary(j));
+            fallback += usize::from(incomplete);
+            let vol = leaf_volume(h, t);
+            let down = deepest + deeper - tri.level();
+            let f = h.canonical_index(t);
+            let span = 1u64 << (2 * down);
+            for g in f * span..(f + 1) * span {
+                for v in fine.face_vertices(FaceId(g as u32)) {
+                    let p = fine.position(v);
+                    assert!(
+                        vol.contains(p, 1e-12),
+                        "{scheme:?} leaf {t}: {p} outside {vol:?}"
+                    );
+                    checks += 1;
+                }
+            }
+        }
+        assert!(
+            fallback > 0 && checks > 10_000,
+            "{scheme:?}: {fallback} fallbacks, {checks} checks"
+        );
+    }
+}
+
+proptest! {
+    #![proptest_config(proptest_config(64))]
+
+    /// `ray_interval` against points sampled along the ray: every sampled point inside the
+    /// volume lies in the interval, and the interval's ends are inside (to rounding).
+    #[test]
+    fn ray_intervals_are_where_the_ray_is_inside(
+        pts in proptest::collection::vec((-2.0f64..2.0, -2.0f64..2.0, -2.0f64..2.0), 3..8),
+        slab in (-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0),
+        origin in (-4.0f64..4.0, -4.0f64..4.0, -4.0f64..4.0),
+        dir in (-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0),
+        t_max in 0.5f64..12.0,
+    ) {
+        let pts: Vec<DVec3> = pts.into_iter().map(|(x, y, z)| DVec3::new(x, y, z)).collect();
+        let mut vol = BoundingVolume::of_points(pts.iter().copied()).unwrap();
+        if let Some(n) = DVec3::new(slab.0, slab.1, slab.2).try_normalize() {
+            vol = vol.with_slab(n, pts.iter().copied());
+        }
+        let o = DVec3::new(origin.0, origin.1, origin.2);
+        let Some(d) = DVec3::new(dir.0, dir.1, dir.2).try_normalize() else {
+            return Ok(());
+        };
+        let got = vol.ray_interval(o, d, t_max);
+        let steps = 2000;
+        for k in 0..=steps {
+            let t = t_max * f64::from(k) / f64::from(steps);
+            if vol.contains(o + t * d, 0.0) {
+                let (t0, t1) = got.expect("a point inside, so an interval");
+                prop_assert!(t >= t0 - 1e-9 && t <= t1 + 1e-9, "t {t} outside [{t0}, {t1}]");
+            }
+        }
+        if let Some((t0, t1)) = got {
+            prop_assert!(0.0 <= t0 && t0 <= t1 && t1 <= t_max);
+            for t in [t0, (t0 + t1) / 2.0, t1] {
+                prop_assert!(vol.contains(o + t * d, 1e-9), "interval point {t} outside");
+            }
+        }
     }
 }
