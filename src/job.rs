@@ -231,12 +231,9 @@ pub fn subdivide(
             let phase = progress.phase(format!("refine {what}"));
             let mut r = AdaptiveRefiner::new(mesh, scheme, &creases, options);
             let mut pass = 0;
-            let st = r.refine_observed(&camera, |it| {
+            let st = r.refine_observed(&camera, |_, leaves| {
                 pass += 1;
-                phase.set_message(format!(
-                    "refine {what}: pass {pass}, {} leaves, {} splits",
-                    it.leaves, it.split
-                ));
+                phase.set_message(format!("refine {what}: {pass} passes, {leaves} leaves"));
             });
             times.refine += t0.elapsed().as_secs_f64();
             phase.set_message(format!("tessellate {what}: {} leaves", st.leaves));

@@ -185,16 +185,15 @@ impl AdaptiveRefiner {
     /// Each leaf's `P` is evaluated once, in the pass after it is made; a second call with
     /// another view therefore refines nothing more. Use one refiner per frame.
     pub fn refine<V: View>(&mut self, view: &V) -> RefineStats {
-        self.refine_observed(view, |_| {})
+        self.refine_observed(view, |_, _| {})
     }
 
-    /// As [`AdaptiveRefiner::refine`], calling `after_pass` with each pass's figures as it
-    /// ends (for progress reports; the leaves after the pass are its `leaves` plus three
-    /// per split).
+    /// As [`AdaptiveRefiner::refine`], calling `after_pass` with each pass's figures and the
+    /// number of leaves after it, as it ends (for progress reports).
     pub fn refine_observed<V: View>(
         &mut self,
         view: &V,
-        mut after_pass: impl FnMut(&IterationStats),
+        mut after_pass: impl FnMut(&IterationStats, usize),
     ) -> RefineStats {
         let mut stats = RefineStats {
             base_triangles: self.growth.hierarchy.base_count(),
@@ -230,7 +229,7 @@ impl AdaptiveRefiner {
                 redundancy: counts.split.saturating_sub(selected.len()),
                 closure: counts.closure,
             };
-            after_pass(&it);
+            after_pass(&it, self.growth.leaves);
             stats.iterations.push(it);
             if stopped {
                 stats.stop = StopReason::MaxTriangles;
