@@ -12,21 +12,24 @@ use subtrace_subdiv::Scheme;
 pub(crate) trait Named: Sized + Copy + 'static {
     /// What the value is, for messages (`projection`, `scheme`, ...).
     const WHAT: &'static str;
-    /// Every name with its value.
-    const ALL: &'static [(&'static str, Self)];
+    /// Every value.
+    const VALUES: &'static [Self];
+
+    /// The value's name in scene files.
+    fn name(self) -> &'static str;
 
     /// The value named `name`.
     fn from_name(name: &str) -> Option<Self> {
-        Self::ALL.iter().find(|(n, _)| *n == name).map(|(_, v)| *v)
+        Self::VALUES.iter().copied().find(|v| v.name() == name)
     }
 
     /// `'a' or 'b'`, or `one of a, b, c`.
     fn alternatives() -> String {
-        match Self::ALL {
-            [(a, _), (b, _)] => format!("'{a}' or '{b}'"),
+        match Self::VALUES {
+            [a, b] => format!("'{}' or '{}'", a.name(), b.name()),
             all => format!(
                 "one of {}",
-                all.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
+                all.iter().map(|v| v.name()).collect::<Vec<_>>().join(", ")
             ),
         }
     }
@@ -67,10 +70,13 @@ pub enum ProjectionKind {
 
 impl Named for ProjectionKind {
     const WHAT: &'static str = "camera.projection";
-    const ALL: &'static [(&'static str, Self)] = &[
-        ("pinhole", ProjectionKind::Pinhole),
-        ("orthographic", ProjectionKind::Orthographic),
-    ];
+    const VALUES: &'static [Self] = &[ProjectionKind::Pinhole, ProjectionKind::Orthographic];
+    fn name(self) -> &'static str {
+        match self {
+            ProjectionKind::Pinhole => "pinhole",
+            ProjectionKind::Orthographic => "orthographic",
+        }
+    }
 }
 
 /// `subdivision.mode`.
@@ -95,8 +101,10 @@ impl Mode {
 
 impl Named for Mode {
     const WHAT: &'static str = "subdivision.mode";
-    const ALL: &'static [(&'static str, Self)] =
-        &[("adaptive", Mode::Adaptive), ("uniform", Mode::Uniform)];
+    const VALUES: &'static [Self] = &[Mode::Adaptive, Mode::Uniform];
+    fn name(self) -> &'static str {
+        Mode::name(self)
+    }
 }
 
 /// A light's `type`.
@@ -110,28 +118,29 @@ pub enum LightKind {
 
 impl Named for LightKind {
     const WHAT: &'static str = "light type";
-    const ALL: &'static [(&'static str, Self)] = &[
-        ("directional", LightKind::Directional),
-        ("point", LightKind::Point),
-    ];
+    const VALUES: &'static [Self] = &[LightKind::Directional, LightKind::Point];
+    fn name(self) -> &'static str {
+        match self {
+            LightKind::Directional => "directional",
+            LightKind::Point => "point",
+        }
+    }
 }
 
 impl Named for Scheme {
     const WHAT: &'static str = "scheme";
-    const ALL: &'static [(&'static str, Self)] =
-        &[("loop", Scheme::Loop), ("butterfly", Scheme::Butterfly)];
+    const VALUES: &'static [Self] = &Scheme::ALL;
+    fn name(self) -> &'static str {
+        Scheme::name(self)
+    }
 }
 
 impl Named for Layer {
     const WHAT: &'static str = "layer";
-    const ALL: &'static [(&'static str, Self)] = &[
-        ("beauty", Layer::Beauty),
-        ("level", Layer::Level),
-        ("normal", Layer::Normal),
-        ("depth", Layer::Depth),
-        ("base", Layer::Base),
-        ("wireframe", Layer::Wireframe),
-    ];
+    const VALUES: &'static [Self] = &Layer::ALL;
+    fn name(self) -> &'static str {
+        Layer::name(self)
+    }
 }
 
 deserialize_by_name!(ProjectionKind, Mode, LightKind);
@@ -142,7 +151,7 @@ deserialize_by_name!(ProjectionKind, Mode, LightKind);
 ///
 /// `unknown layer 'NAME': expected one of ...`.
 pub fn layer_by_name(name: &str) -> anyhow::Result<Layer> {
-    <Layer as Named>::from_name(name).ok_or_else(|| {
+    Layer::from_name(name).ok_or_else(|| {
         anyhow!(
             "unknown layer '{name}': expected {}",
             <Layer as Named>::alternatives()

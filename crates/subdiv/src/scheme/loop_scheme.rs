@@ -140,7 +140,7 @@ pub fn interior_tangents(n: usize) -> TangentMasks {
 /// eigenvalue `λ = 3/8 + 1/4 cos θ`, `θ = π/(k − 1)`: weight `sin(iθ)` on the interior
 /// neighbour `i`, and on the vertex and on each crease neighbour the solution of the two
 /// equations its columns give, `(λ − 1/2) l_0 − l_v/8 = sin θ / 8` and
-/// `−l_0 + (λ − 3/4) l_v = 3/8 Σ sin(iθ)` (derived in the notes of the schemes issue).
+/// `−l_0 + (λ − 3/4) l_v = 3/8 Σ sin(iθ)` (`docs/algorithm.md`, "Limit evaluation").
 /// Hoppe et al.'s published mask (pbrt-v3 uses it) belongs to their modified boundary rules
 /// and agrees with this one only for `k = 3, 4`. For `k = 2` (a corner, when corners are not
 /// kept sharp) the across mask is `r_0 + r_1 − 2v`.

@@ -25,6 +25,9 @@ pub enum Scheme {
 }
 
 impl Scheme {
+    /// Every scheme.
+    pub const ALL: [Scheme; 2] = [Scheme::Loop, Scheme::Butterfly];
+
     /// The scheme's lowercase name (`loop`, `butterfly`).
     pub fn name(self) -> &'static str {
         match self {
