@@ -227,7 +227,7 @@ pub fn subdivide(
             (tess, stats)
         }
         Plan::Adaptive { scheme } => {
-            let options = scene.config.subdivision.adaptive_options();
+            let options = scene.config.subdivision.adaptive_options(&scene.lights());
             let phase = progress.phase(format!("refine {what}"));
             let mut r = AdaptiveRefiner::new(mesh, scheme, &creases, options);
             let mut pass = 0;

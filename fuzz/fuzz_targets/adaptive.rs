@@ -34,7 +34,7 @@ fuzz_target!(|data: &[u8]| {
     };
     let scheme = if data[10] % 2 == 0 { Scheme::Loop } else { Scheme::Butterfly };
     let creases = if data[9] % 3 == 0 { Creases::by_dihedral_angle(&mesh, 30.0) } else { Creases::none() };
-    let options = AdaptiveOptions { max_level: 5, max_triangles: 30_000, cull_back_facing: data[11] % 2 == 0 };
+    let options = AdaptiveOptions { max_level: 5, max_triangles: 30_000, cull_back_facing: data[11] % 2 == 0, ..Default::default() };
     let mut r = AdaptiveRefiner::new(&mesh, scheme, &creases, options);
     r.refine(&&view);
     r.hierarchy().validate().expect("the hierarchy validates");

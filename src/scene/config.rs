@@ -6,11 +6,13 @@
 use std::path::PathBuf;
 
 use serde::Deserialize;
-use subtrace_render::{Layer, Material, World};
-use subtrace_subdiv::{AdaptiveOptions, Scheme};
+use subtrace_render::{Layer, Light, Material, World};
+use subtrace_subdiv::{AdaptiveOptions, Criterion, ErrorCriterion, LightSource, Scheme};
 use toml::Spanned;
 
-use super::names::{LightKind, Mode, ProjectionKind, layers, optional_scheme, scheme};
+use super::names::{
+    CriterionKind, LightKind, Mode, ProjectionKind, layers, optional_scheme, scheme,
+};
 
 /// A whole scene file.
 #[derive(Clone, Debug, Deserialize, PartialEq)]
@@ -112,6 +114,15 @@ pub struct SubdivisionConfig {
     /// Skip refining patches of closed meshes facing away from the eye.
     #[serde(default = "SubdivisionConfig::default_cull")]
     pub cull_back_facing: bool,
+    /// What adaptive refinement splits by: `paper` (angular size) or `error` (image error).
+    #[serde(default)]
+    pub criterion: CriterionKind,
+    /// The error criterion's geometric tolerance in pixels.
+    #[serde(default = "SubdivisionConfig::default_error_tolerance")]
+    pub error_tolerance: Spanned<f64>,
+    /// The error criterion's largest angle between a leaf's corner normals, in degrees.
+    #[serde(default = "SubdivisionConfig::default_normal_tolerance")]
+    pub normal_tolerance_deg: Spanned<f64>,
 }
 
 impl SubdivisionConfig {
@@ -140,13 +151,38 @@ impl SubdivisionConfig {
     fn default_cull() -> bool {
         AdaptiveOptions::default().cull_back_facing
     }
+    fn default_error_tolerance() -> Spanned<f64> {
+        unwritten(ErrorCriterion::default().geometry_pixels)
+    }
+    fn default_normal_tolerance() -> Spanned<f64> {
+        unwritten(ErrorCriterion::default().normal_degrees)
+    }
 
-    /// The adaptive refiner's options this section asks for.
-    pub fn adaptive_options(&self) -> AdaptiveOptions {
+    /// The adaptive refiner's options this section asks for; the error criterion refines
+    /// the terminators of `lights`.
+    pub fn adaptive_options(&self, lights: &[Light]) -> AdaptiveOptions {
+        let criterion = match self.criterion {
+            CriterionKind::Paper => Criterion::Paper,
+            CriterionKind::Error => Criterion::Error(ErrorCriterion {
+                geometry_pixels: *self.error_tolerance.get_ref(),
+                normal_degrees: *self.normal_tolerance_deg.get_ref(),
+                lights: lights
+                    .iter()
+                    .map(|l| match *l {
+                        Light::Directional { direction, .. } => LightSource::Directional {
+                            towards: -direction,
+                        },
+                        Light::Point { position, .. } => LightSource::Point { position },
+                    })
+                    .collect(),
+                ..ErrorCriterion::default()
+            }),
+        };
         AdaptiveOptions {
             max_level: self.max_level,
             max_triangles: self.max_triangles,
             cull_back_facing: self.cull_back_facing,
+            criterion,
         }
     }
 }
@@ -162,6 +198,9 @@ impl Default for SubdivisionConfig {
             max_triangles: Self::default_max_triangles(),
             crease_angle_deg: None,
             cull_back_facing: Self::default_cull(),
+            criterion: CriterionKind::default(),
+            error_tolerance: Self::default_error_tolerance(),
+            normal_tolerance_deg: Self::default_normal_tolerance(),
         }
     }
 }

@@ -167,6 +167,18 @@ impl Scene {
                 self.at(s.pixel_tolerance.span())
             );
         }
+        for (key, v) in [
+            ("error_tolerance", &s.error_tolerance),
+            ("normal_tolerance_deg", &s.normal_tolerance_deg),
+        ] {
+            if !(*v.get_ref() > 0.0 && v.get_ref().is_finite()) {
+                bail!(
+                    "{}: subdivision.{key} must be positive, got {}",
+                    self.at(v.span()),
+                    v.get_ref()
+                );
+            }
+        }
         if let Some(a) = &s.crease_angle_deg
             && !(0.0..=180.0).contains(a.get_ref())
         {

@@ -11,4 +11,4 @@ pub use config::{
     SceneConfig, SubdivisionConfig,
 };
 pub use load::{Scene, describe_toml_error};
-pub use names::{LightKind, Mode, ProjectionKind, layer_by_name};
+pub use names::{CriterionKind, LightKind, Mode, ProjectionKind, layer_by_name};

@@ -107,6 +107,28 @@ impl Named for Mode {
     }
 }
 
+/// `subdivision.criterion`: what adaptive refinement splits by.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum CriterionKind {
+    /// The paper's: a leaf looks larger than `pixel_tolerance` pixels.
+    #[default]
+    Paper,
+    /// The image would be wrong by more than `error_tolerance` pixels, or its normals or a
+    /// light's terminator need it.
+    Error,
+}
+
+impl Named for CriterionKind {
+    const WHAT: &'static str = "subdivision.criterion";
+    const VALUES: &'static [Self] = &[CriterionKind::Paper, CriterionKind::Error];
+    fn name(self) -> &'static str {
+        match self {
+            CriterionKind::Paper => "paper",
+            CriterionKind::Error => "error",
+        }
+    }
+}
+
 /// A light's `type`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum LightKind {
@@ -143,7 +165,7 @@ impl Named for Layer {
     }
 }
 
-deserialize_by_name!(ProjectionKind, Mode, LightKind);
+deserialize_by_name!(ProjectionKind, Mode, LightKind, CriterionKind);
 
 /// The layer named `name`, or the message that lists the layers.
 ///

@@ -221,20 +221,33 @@ impl RaySet for SampleRect<'_> {
     }
 }
 
+impl Camera {
+    /// The angle one pixel subtends (pinhole), or for an orthographic camera one pixel's
+    /// height seen from the eye at the target's distance.
+    fn pixel_angle(&self) -> f64 {
+        match self.projection {
+            Projection::Pinhole { .. } => 2.0 * self.half_height().atan() / f64::from(self.height),
+            Projection::Orthographic { height } => {
+                height / f64::from(self.height) / self.focus.max(1e-300)
+            }
+        }
+    }
+}
+
 impl<'a> View for &'a Camera {
     type Rays = SampleRect<'a>;
     fn eye(&self) -> DVec3 {
         self.eye
     }
     fn angular_resolution(&self) -> f64 {
-        let pixel = match self.projection {
-            Projection::Pinhole { .. } => 2.0 * self.half_height().atan() / f64::from(self.height),
-            // One pixel's height seen from the eye at the target's distance.
-            Projection::Orthographic { height } => {
-                height / f64::from(self.height) / self.focus.max(1e-300)
-            }
-        };
-        pixel * self.tolerance
+        self.pixel_angle() * self.tolerance
+    }
+    fn pixel_size(&self, volume: &BoundingVolume) -> f64 {
+        match self.projection {
+            // The nearest point is where a pixel is smallest (rays diverge from the eye).
+            Projection::Pinhole { .. } => volume.distance_to(self.eye) * self.pixel_angle(),
+            Projection::Orthographic { height } => height / f64::from(self.height),
+        }
     }
     fn rays(&self) -> SampleRect<'a> {
         SampleRect {

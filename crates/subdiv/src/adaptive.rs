@@ -13,6 +13,7 @@ use subtrace_mesh::HalfEdgeMesh;
 use crate::creases::Creases;
 use crate::fan::Fan;
 use crate::hierarchy::{Hierarchy, NONE};
+use crate::image_error::Criterion;
 use crate::limit::vertex_limit;
 use crate::predicate::Predicate;
 use crate::scheme::Scheme;
@@ -32,6 +33,8 @@ pub struct AdaptiveOptions {
     /// away from the eye (a normal-cone test, `docs/algorithm.md`, "Back-face culling").
     /// Off by default: shadow and mirror rays still see the back of a surface.
     pub cull_back_facing: bool,
+    /// What `P` splits by: the paper's angular size (the default) or the image error.
+    pub criterion: Criterion,
 }
 
 impl Default for AdaptiveOptions {
@@ -40,6 +43,7 @@ impl Default for AdaptiveOptions {
             max_level: 12,
             cull_back_facing: false,
             max_triangles: 20_000_000,
+            criterion: Criterion::Paper,
         }
     }
 }
@@ -200,12 +204,12 @@ impl AdaptiveRefiner {
             ..RefineStats::default()
         };
         let cull = self.options.cull_back_facing && self.closed;
-        let mut predicate = Predicate::new(view, cull);
+        let mut predicate = Predicate::new(view, self.options.criterion.clone(), cull);
         loop {
             let t0 = Instant::now();
             let fresh = std::mem::take(&mut self.growth.fresh);
             let selection =
-                predicate.select(&self.growth.hierarchy, &fresh, self.options.max_level);
+                predicate.select(&self.growth.hierarchy, view, &fresh, self.options.max_level);
             drop(fresh);
             stats.held_at_max_level += selection.held_at_max_level;
             stats.time_predicate += t0.elapsed();

@@ -90,7 +90,7 @@ pub fn patch_volume(h: &Hierarchy, tri: &Tri, patch: &mut Patch) -> Option<Bound
 /// The largest butterfly detail (edge point minus edge midpoint) over every edge of the
 /// triangles of `fans` (a triangle's 1-ring), or `None` if the fans of an edge's ends do not
 /// exist at this level. `scratch` holds those fans.
-fn ring_detail(
+pub(crate) fn ring_detail(
     h: &Hierarchy,
     fans: &[Fan; 3],
     masks: &mut ButterflyMasks,
@@ -220,6 +220,12 @@ impl BoundingVolume {
             }
         }
         (t0 <= t1).then_some((t0, t1))
+    }
+
+    /// The distance from `p` to the box (zero inside it; the slab is not counted, so this
+    /// is never more than the distance to the volume).
+    pub fn distance_to(&self, p: DVec3) -> f64 {
+        (self.min - p).max(p - self.max).max(DVec3::ZERO).length()
     }
 
     /// The eight corners of the box.

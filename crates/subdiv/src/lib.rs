@@ -26,6 +26,7 @@
 //! | [`bounds`] | bounding volumes `B(t)` and their rule per scheme |
 //! | [`hierarchy`] | the adaptive hierarchy: triangles of mixed levels, level vertices, vertex identities, links, `validate()` |
 //! | [`predicate`] | `P`: angular size, ray subsets, leaf volumes, back-face culling |
+//! | [`image_error`] | the error criterion of `P`: geometric, shading and terminator bounds |
 //! | `local_area` (private) | `D(t)` and the existence rule's recursive closure |
 //! | `split` (private) | the split of one leaf |
 //! | [`adaptive`] | [`AdaptiveRefiner`]: the passes, their options and statistics |
@@ -56,6 +57,7 @@ pub mod bounds;
 pub mod creases;
 mod fan;
 pub mod hierarchy;
+pub mod image_error;
 pub mod level;
 pub mod limit;
 mod local_area;
@@ -73,6 +75,7 @@ pub use adaptive::{AdaptiveOptions, AdaptiveRefiner, IterationStats, RefineStats
 pub use attribute::Attribute;
 pub use creases::Creases;
 pub use hierarchy::Hierarchy;
+pub use image_error::{Criterion, ErrorCriterion, LightSource};
 pub use level::Level;
 pub use scheme::Scheme;
 pub use tessellation::Tessellation;

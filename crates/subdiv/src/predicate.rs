@@ -15,6 +15,9 @@ use rustc_hash::FxHashMap;
 use crate::bounds::{BoundingVolume, patch_volume};
 use crate::fan::Patch;
 use crate::hierarchy::{Hierarchy, NONE, Tri};
+use crate::image_error::{
+    Criterion, ErrorCriterion, geometric_bound, longest_edge, normal_spread, straddles_terminator,
+};
 use crate::view::{RaySet, View};
 
 /// `ε(t)`: the largest angle at the eye between the directions to two of `t`'s corners
@@ -54,19 +57,71 @@ pub fn leaf_volume(h: &Hierarchy, t: u32) -> BoundingVolume {
     leaf_volume_with(h, t, &mut Patch::default())
 }
 
-/// [`leaf_volume`] with reusable buffers.
+/// [`leaf_volume`] with reusable buffers; `patch` holds the fans the volume came from.
 pub(crate) fn leaf_volume_with(h: &Hierarchy, t: u32, patch: &mut Patch) -> BoundingVolume {
+    volume_and_source(h, t, patch).0
+}
+
+/// [`leaf_volume`] and the triangle (`t` or an ancestor) whose fans it came from, which
+/// `patch` then holds.
+fn volume_and_source(h: &Hierarchy, t: u32, patch: &mut Patch) -> (BoundingVolume, u32) {
     let mut t = t;
     loop {
         let tri = &h.tris[t as usize];
         if patch.gather(h, t)
             && let Some(v) = patch_volume(h, tri, patch)
         {
-            return v;
+            return (v, t);
         }
         // Level 0 is the whole base mesh: every fan there exists.
         t = tri.parent().expect("a base triangle's volume exists");
     }
+}
+
+/// `G(t)` of leaf `t` in world units: a bound on the distance between its limit patch and
+/// the plane of its flat triangle (through its limit corners), from its own 1-ring or its
+/// nearest ancestor's (`crate::image_error`). `None` for a degenerate flat triangle.
+///
+/// # Panics
+///
+/// If `t` is not a triangle of `h`.
+pub fn geometric_error(h: &Hierarchy, t: u32) -> Option<f64> {
+    let mut patch = Patch::default();
+    let (_, at) = volume_and_source(h, t, &mut patch);
+    geometric_bound(
+        h,
+        &h.tris[t as usize],
+        &h.tris[at as usize],
+        &mut patch,
+        &mut Vec::new(),
+    )
+}
+
+/// Whether leaf `t` shows an error above `c`'s tolerances, one pixel being `pixel` world
+/// units at its volume's nearest point; `at` is the triangle whose fans `patch` holds
+/// (`crate::image_error`).
+pub(crate) fn shows_error(
+    h: &Hierarchy,
+    t: &Tri,
+    at: &Tri,
+    patch: &mut Patch,
+    c: &ErrorCriterion,
+    pixel: f64,
+    scratch: &mut Vec<DVec3>,
+) -> bool {
+    let Some(g) = geometric_bound(h, t, at, patch, scratch) else {
+        return true;
+    };
+    if g > c.geometry_pixels * pixel {
+        return true;
+    }
+    let size = longest_edge(h, t);
+    if size > pixel
+        && normal_spread(h, t, at, patch).is_none_or(|a| a > c.normal_degrees.to_radians())
+    {
+        return true;
+    }
+    size > c.terminator_pixels * pixel && c.lights.iter().any(|l| straddles_terminator(h, t, l))
 }
 
 /// Whether the patch whose corner fans `patch` holds faces wholly away from `eye`: the cone
@@ -167,6 +222,7 @@ pub(crate) struct Predicate<R> {
     eye: DVec3,
     cos_eps: f64,
     cull_back_facing: bool,
+    criterion: Criterion,
     rays: RaySubsets<R>,
 }
 
@@ -180,28 +236,40 @@ pub(crate) struct Selection {
 }
 
 impl<R: RaySet> Predicate<R> {
-    /// `P` for `view`; with `cull_back_facing`, leaves whose patch faces away from the eye
-    /// are not selected (closed meshes only, the caller decides).
-    pub(crate) fn new<V: View<Rays = R>>(view: &V, cull_back_facing: bool) -> Self {
+    /// `P` for `view` by `criterion`; with `cull_back_facing`, leaves whose patch faces
+    /// away from the eye are not selected (closed meshes only, the caller decides).
+    pub(crate) fn new<V: View<Rays = R>>(
+        view: &V,
+        criterion: Criterion,
+        cull_back_facing: bool,
+    ) -> Self {
         Self {
             eye: view.eye(),
             cos_eps: view.angular_resolution().cos(),
             cull_back_facing,
+            criterion,
             rays: RaySubsets::new(view.rays()),
         }
     }
 
     /// Evaluates `P` on the leaves among `fresh`, in parallel; keeps the ray subsets of the
     /// selected leaves for their children.
-    pub(crate) fn select(&mut self, h: &Hierarchy, fresh: &[u32], max_level: u8) -> Selection {
+    pub(crate) fn select<V: View<Rays = R>>(
+        &mut self,
+        h: &Hierarchy,
+        view: &V,
+        fresh: &[u32],
+        max_level: u8,
+    ) -> Selection {
         let (eye, cos_eps, cull) = (self.eye, self.cos_eps, self.cull_back_facing);
-        // The cheap half of P first, ε(t) > ε_d: most fresh leaves are small enough.
+        let paper = self.criterion == Criterion::Paper;
+        // The paper's cheap half of P first, ε(t) > ε_d: most fresh leaves are small enough.
         let big: Vec<u32> = fresh
             .par_iter()
             .copied()
             .filter(|&t| {
                 let tri = &h.tris[t as usize];
-                tri.is_leaf() && exceeds_angle(h, tri, eye, cos_eps)
+                tri.is_leaf() && (!paper || exceeds_angle(h, tri, eye, cos_eps))
             })
             .collect();
         // Ray subsets of parents that were split without being evaluated.
@@ -215,18 +283,29 @@ impl<R: RaySet> Predicate<R> {
             }
         }
         let rays = &self.rays;
+        let criterion = &self.criterion;
         // Only the leaves some ray reaches are kept.
         let evaluated: Vec<(u32, R)> = big
             .par_iter()
-            .map_init(Patch::default, |patch, &t| {
-                let tri = &h.tris[t as usize];
-                let parent_rays = rays.of_parent(tri)?;
-                let volume = leaf_volume_with(h, t, patch);
-                if cull && faces_away(h, patch, &volume, eye) {
-                    return None;
-                }
-                parent_rays.restrict(&volume).map(|sub| (t, sub))
-            })
+            .map_init(
+                || (Patch::default(), Vec::new()),
+                |(patch, scratch), &t| {
+                    let tri = &h.tris[t as usize];
+                    let parent_rays = rays.of_parent(tri)?;
+                    let (volume, at) = volume_and_source(h, t, patch);
+                    if cull && faces_away(h, patch, &volume, eye) {
+                        return None;
+                    }
+                    if let Criterion::Error(c) = criterion {
+                        let at = &h.tris[at as usize];
+                        let pixel = view.pixel_size(&volume);
+                        if !shows_error(h, tri, at, patch, c, pixel, scratch) {
+                            return None;
+                        }
+                    }
+                    parent_rays.restrict(&volume).map(|sub| (t, sub))
+                },
+            )
             .flatten()
             .collect();
         drop(big);

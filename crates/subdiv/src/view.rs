@@ -25,6 +25,12 @@ pub trait View: Sync {
     fn eye(&self) -> DVec3;
     /// `ε_d`: the angle one pixel subtends times the tolerance, in radians.
     fn angular_resolution(&self) -> f64;
+    /// The size in world units of one pixel at the point of `volume` nearest the eye (for
+    /// the error criterion). Default: that distance times `ε_d`, zero for a volume around
+    /// the eye.
+    fn pixel_size(&self, volume: &BoundingVolume) -> f64 {
+        volume.distance_to(self.eye()) * self.angular_resolution()
+    }
     /// All rays of the frame.
     fn rays(&self) -> Self::Rays;
 }

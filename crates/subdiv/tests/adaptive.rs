@@ -523,3 +523,64 @@ fn back_face_culling_refines_less_and_leaves_only_back_facing_surface_unrefined(
         );
     }
 }
+
+#[test]
+fn the_error_criterion_refines_less_than_the_papers_and_keeps_every_invariant() {
+    use subtrace_subdiv::{Criterion, ErrorCriterion, LightSource};
+    for name in ["bunny", "fandisk", "mech-holes-shark"] {
+        let mesh = load(name);
+        let view = random_view(&mesh, 21, 240);
+        let paper = {
+            let mut r = refiner(&mesh, Scheme::Loop, 6);
+            r.refine(&&view);
+            r.leaf_count()
+        };
+        let criterion = Criterion::Error(ErrorCriterion {
+            lights: vec![LightSource::Directional {
+                towards: DVec3::new(0.3, 1.0, 0.5).normalize(),
+            }],
+            ..ErrorCriterion::default()
+        });
+        let options = AdaptiveOptions {
+            max_level: 6,
+            criterion,
+            ..AdaptiveOptions::default()
+        };
+        let mut r = AdaptiveRefiner::new(&mesh, Scheme::Loop, &Creases::none(), options);
+        let stats = r.refine(&&view);
+        r.hierarchy().validate().unwrap();
+        assert!(
+            r.leaf_count() < paper && !stats.iterations.is_empty(),
+            "{name}: {} leaves against the paper's {paper}",
+            r.leaf_count()
+        );
+        let t = r.tessellate();
+        let defects = t.edge_defects();
+        assert!(
+            defects.1 == 0 && (!mesh.is_closed() || defects.0 == 0),
+            "{name}"
+        );
+    }
+}
+
+#[test]
+fn with_no_pixel_size_the_error_criterion_is_uniform_subdivision() {
+    use subtrace_subdiv::{Criterion, ErrorCriterion};
+    // A view whose pixels have no size makes every error too large: refinement goes to the
+    // cap everywhere, as uniform subdivision does.
+    let mesh = load("icosahedron");
+    let options = AdaptiveOptions {
+        max_level: 3,
+        criterion: Criterion::Error(ErrorCriterion::default()),
+        ..AdaptiveOptions::default()
+    };
+    for scheme in [Scheme::Loop, Scheme::Butterfly] {
+        let mut r = AdaptiveRefiner::new(&mesh, scheme, &Creases::none(), options.clone());
+        let stats = r.refine(&EverythingView {
+            eye: DVec3::new(100.0, 0.0, 0.0),
+            epsilon: 0.0,
+        });
+        assert_eq!(stats.stop, StopReason::MaxLevel);
+        assert_eq!(r.leaf_count(), mesh.num_faces() * 64);
+    }
+}

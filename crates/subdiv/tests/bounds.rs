@@ -9,7 +9,7 @@ use proptest::prelude::*;
 use subtrace_fixtures::{self as fx, Soup, proptest_config};
 use subtrace_mesh::{BuildOptions, FaceId, HalfEdgeMesh};
 use subtrace_subdiv::bounds::BoundingVolume;
-use subtrace_subdiv::predicate::leaf_volume;
+use subtrace_subdiv::predicate::{self, leaf_volume};
 use subtrace_subdiv::{
     AdaptiveOptions, AdaptiveRefiner, Creases, EverythingView, Scheme, refine_uniform,
 };
@@ -293,4 +293,111 @@ proptest! {
             }
         }
     }
+}
+
+/// The error criterion's geometric bound `G(t)` against uniform subdivision `deeper` levels
+/// below every leaf of `r`: every descendant vertex (on the limit surface for Loop) lies
+/// within `G(t)` of the plane of the leaf's flat triangle. Returns the number of checks.
+fn check_geometric_error(
+    mesh: &HalfEdgeMesh,
+    scheme: Scheme,
+    r: &AdaptiveRefiner,
+    deeper: u8,
+) -> usize {
+    let h = r.hierarchy();
+    let deepest = h.leaves().map(|(_, t)| t.level()).max().unwrap();
+    let u = refine_uniform(
+        mesh,
+        scheme,
+        usize::from(deepest + deeper),
+        &Creases::none(),
+    );
+    let points = if scheme == Scheme::Loop {
+        u.limit_positions()
+    } else {
+        u.finest().mesh.positions().to_vec()
+    };
+    let fine = &u.finest().mesh;
+    let mut checks = 0;
+    for (t, tri) in h.leaves() {
+        let corners = tri.corners().map(|lv| {
+            h.vertex(h.level_vertex(lv).unwrap().vertex())
+                .unwrap()
+                .limit()
+        });
+        let Some(n) = (corners[1] - corners[0])
+            .cross(corners[2] - corners[0])
+            .try_normalize()
+        else {
+            continue;
+        };
+        let g = predicate::geometric_error(h, t).expect("a flat triangle");
+        let down = deepest + deeper - tri.level();
+        let f = h.canonical_index(t);
+        let span = 1u64 << (2 * down);
+        let size = (corners[1] - corners[0])
+            .length()
+            .max((corners[2] - corners[0]).length());
+        for k in f * span..(f + 1) * span {
+            for v in fine.face_vertices(FaceId(k as u32)) {
+                let d = n.dot(points[v.idx()] - corners[0]).abs();
+                assert!(
+                    d <= g + 1e-12 * size,
+                    "{scheme:?} leaf {t} (level {}): a limit point {d:e} from the flat plane, G = {g:e}",
+                    tri.level()
+                );
+                checks += 1;
+            }
+        }
+    }
+    checks
+}
+
+proptest! {
+    #![proptest_config(proptest_config(12))]
+
+    #[test]
+    fn the_geometric_error_bound_holds_five_levels_deeper(
+        soup in random_mesh(),
+        level in 0u8..3,
+        butterfly in any::<bool>(),
+    ) {
+        let scheme = if butterfly { Scheme::Butterfly } else { Scheme::Loop };
+        let mesh = build(&soup);
+        let mut r = AdaptiveRefiner::new(&mesh, scheme, &Creases::none(), AdaptiveOptions {
+            max_level: level,
+            ..Default::default()
+        });
+        r.refine(&EverythingView { eye: DVec3::splat(1e3), epsilon: 0.0 });
+        check_geometric_error(&mesh, scheme, &r, 5);
+    }
+}
+
+#[test]
+fn the_geometric_error_bound_holds_on_shipped_meshes_and_mixed_levels() {
+    let mut total = 0;
+    for (name, scheme) in [
+        ("teapot", Scheme::Loop),
+        ("fandisk", Scheme::Loop),
+        ("bunny", Scheme::Butterfly),
+        ("cube", Scheme::Loop),
+        ("icosahedron", Scheme::Butterfly),
+    ] {
+        let mesh = shipped(name);
+        let mut r =
+            AdaptiveRefiner::new(&mesh, scheme, &Creases::none(), AdaptiveOptions::default());
+        // Random splits: leaves of mixed levels, some whose own ring is incomplete.
+        let mut rng = fx::Rng::new(17);
+        let cap = if mesh.num_faces() > 1000 { 1 } else { 3 };
+        for _ in 0..40 {
+            let n = r.hierarchy().num_tris() as u64;
+            let pick = (rng.next_u64() % n) as u32;
+            let tri = *r.hierarchy().tri(pick).unwrap();
+            if tri.is_leaf() && tri.level() < cap {
+                r.split_leaf(pick).unwrap();
+            }
+        }
+        total += check_geometric_error(&mesh, scheme, &r, 3);
+    }
+    assert!(total > 100_000, "{total} checks");
 }
