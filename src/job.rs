@@ -11,7 +11,10 @@ use subtrace_render::{Camera, Film, Projection, RenderMesh, TracedWorld, World};
 use subtrace_subdiv::{AdaptiveRefiner, Creases, Scheme, StopReason, Tessellation, refine_uniform};
 
 use crate::exit::CliError;
-use crate::memory::{default_budget_bytes, uniform_render_estimate_bytes};
+use crate::memory::{
+    ADAPTIVE_RENDER_BYTES_PER_TRIANGLE, adaptive_leaves_within, default_budget_bytes, gib,
+    uniform_render_estimate_bytes,
+};
 use crate::mesh_input::load_mesh;
 use crate::progress::Progress;
 use crate::scene::{Mode, ObjectConfig, ProjectionKind, Scene};
@@ -134,43 +137,77 @@ pub fn load(scene: &Scene, times: &mut PhaseTimes) -> Result<Vec<HalfEdgeMesh>, 
     Ok(meshes)
 }
 
-/// Step 2: the plans, checked against the memory budget: every object's uniform render
-/// counts against one budget, refused before anything is subdivided.
+/// The memory a render may use, and what it has planned so far.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Budget {
+    /// The budget in bytes (a quarter of the machine's memory).
+    pub bytes: u64,
+    /// Bytes planned: the film, every uniform render, the adaptive ones made so far.
+    pub planned: u64,
+}
+
+impl Budget {
+    /// What is left, in bytes.
+    pub fn left(&self) -> u64 {
+        self.bytes.saturating_sub(self.planned)
+    }
+}
+
+/// Step 2: the plans, checked against the memory budget before anything is subdivided:
+/// the film, then every object's uniform render, count against one budget; adaptive objects
+/// share what is left (see [`subdivide`]).
 ///
 /// # Errors
 ///
-/// A bad-input error naming `subdivision.levels` when the uniform renders would not fit.
-pub fn plan(scene: &Scene, meshes: &[HalfEdgeMesh]) -> Result<Vec<Plan>, CliError> {
-    let budget = default_budget_bytes();
-    let mut planned = 0u64;
+/// A bad-input error naming the output size or `subdivision.levels` when the film or the
+/// uniform renders would not fit.
+pub fn plan(scene: &Scene, meshes: &[HalfEdgeMesh]) -> Result<(Vec<Plan>, Budget), CliError> {
+    let bytes = default_budget_bytes();
+    let o = &scene.config.output;
+    let (w, h) = o.size();
+    let film = Film::bytes_for(w, h);
+    if film > bytes {
+        return Err(CliError::bad_input(anyhow!(
+            "{}: a {w}×{h} image needs about {:.1} GiB of film ({} bytes per pixel); the budget is {:.1} GiB (a quarter of this machine's memory, or SUBTRACE_MEMORY_BUDGET_MIB)",
+            scene.at(o.width.span()),
+            gib(film),
+            film / (u64::from(w) * u64::from(h)),
+            gib(bytes)
+        )));
+    }
+    let mut planned = film;
     let mut plans = Vec::with_capacity(meshes.len());
     for (o, mesh) in scene.config.objects.iter().zip(meshes) {
         let plan = Plan::of(scene, o);
         if let Plan::Uniform { levels, .. } = plan {
             planned =
                 planned.saturating_add(uniform_render_estimate_bytes(mesh.num_faces(), levels));
-            if planned > budget {
+            if planned > bytes {
                 return Err(CliError::bad_input(anyhow!(
                     "{}: rendering {} triangles uniformly subdivided to level {levels} needs about {:.1} GiB; the budget is {:.1} GiB (a quarter of this machine's memory)",
                     scene.at(scene.config.subdivision.levels.span()),
                     mesh.num_faces(),
-                    planned as f64 / f64::from(1u32 << 30),
-                    budget as f64 / f64::from(1u32 << 30)
+                    gib(planned),
+                    gib(bytes)
                 )));
             }
         }
         plans.push(plan);
     }
-    Ok(plans)
+    Ok((plans, Budget { bytes, planned }))
 }
 
-/// Step 3: one object's triangles by its plan, with its statistics.
+/// Step 3: one object's triangles by its plan, with its statistics. An adaptive object
+/// refines within what is left of `budget` (and within `subdivision.max_triangles`), and
+/// counts its triangles against it.
+#[allow(clippy::too_many_arguments)]
 pub fn subdivide(
     scene: &Scene,
     index: usize,
     mesh: &HalfEdgeMesh,
     plan: &Plan,
     camera: &Camera,
+    budget: &mut Budget,
     times: &mut PhaseTimes,
     progress: &Progress,
 ) -> (Tessellation, ObjectStats) {
@@ -227,7 +264,10 @@ pub fn subdivide(
             (tess, stats)
         }
         Plan::Adaptive { scheme } => {
-            let options = scene.config.subdivision.adaptive_options(&scene.lights());
+            let mut options = scene.config.subdivision.adaptive_options(&scene.lights());
+            let affordable = adaptive_leaves_within(budget.left());
+            let by_budget = affordable < options.max_triangles;
+            options.max_triangles = options.max_triangles.min(affordable);
             let phase = progress.phase(format!("refine {what}"));
             let mut r = AdaptiveRefiner::new(mesh, scheme, &creases, options);
             let mut pass = 0;
@@ -241,13 +281,23 @@ pub fn subdivide(
             let tess = r.tessellate();
             times.tessellate += t1.elapsed().as_secs_f64();
             drop(phase);
-            if st.stop != StopReason::Converged {
-                eprintln!(
-                    "warning: {}: object {}: refinement stopped by {:?} (see subdivision.max_level / max_triangles)",
+            budget.planned = budget.planned.saturating_add(
+                (tess.triangles.len() as u64).saturating_mul(ADAPTIVE_RENDER_BYTES_PER_TRIANGLE),
+            );
+            match st.stop {
+                StopReason::Converged => {}
+                StopReason::MaxTriangles if by_budget => eprintln!(
+                    "warning: {}: object {}: refinement stopped at {} leaves by the memory budget ({:.1} GiB: a quarter of this machine's memory, or SUBTRACE_MEMORY_BUDGET_MIB; at about {ADAPTIVE_RENDER_BYTES_PER_TRIANGLE} bytes per triangle); the image is coarser than subdivision.pixel_tolerance asks",
                     scene.path.display(),
                     index + 1,
-                    st.stop
-                );
+                    st.leaves,
+                    gib(budget.bytes)
+                ),
+                stop => eprintln!(
+                    "warning: {}: object {}: refinement stopped by {stop:?} (see subdivision.max_level / max_triangles)",
+                    scene.path.display(),
+                    index + 1,
+                ),
             }
             let stats = ObjectStats {
                 mesh: name,
@@ -319,11 +369,20 @@ pub fn run_with(scene: &Scene, progress: &Progress) -> Result<Rendered, CliError
     let camera = camera_of(scene)?;
     let mut times = PhaseTimes::default();
     let meshes = load(scene, &mut times)?;
-    let plans = plan(scene, &meshes)?;
+    let (plans, mut budget) = plan(scene, &meshes)?;
     let mut objects = Vec::with_capacity(meshes.len());
     let mut tessellations = Vec::with_capacity(meshes.len());
     for (i, (mesh, plan)) in meshes.iter().zip(&plans).enumerate() {
-        let (tess, stats) = subdivide(scene, i, mesh, plan, &camera, &mut times, progress);
+        let (tess, stats) = subdivide(
+            scene,
+            i,
+            mesh,
+            plan,
+            &camera,
+            &mut budget,
+            &mut times,
+            progress,
+        );
         tessellations.push(tess);
         objects.push(stats);
     }
@@ -356,6 +415,7 @@ pub fn run_with(scene: &Scene, progress: &Progress) -> Result<Rendered, CliError
         },
         times,
         peak_memory_bytes: peak_memory_bytes(),
+        memory_budget_bytes: budget.bytes,
     };
     Ok(Rendered {
         film,

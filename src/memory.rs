@@ -1,8 +1,21 @@
-//! The memory budget: how much a single job may plan to allocate before it refuses.
+//! The memory budget: how much a single job may plan to allocate before it refuses (the
+//! film and uniform subdivision, up front) or stops refining (adaptive subdivision, as it
+//! goes), and the estimates it is checked with.
 
-/// A quarter of the machine's physical memory (from `/proc/meminfo`), or 4 GiB where that
-/// cannot be read.
+/// The environment variable that sets the budget in MiB (a positive integer; anything else
+/// is ignored), for machines shared with other work and for tests.
+pub const BUDGET_VARIABLE: &str = "SUBTRACE_MEMORY_BUDGET_MIB";
+
+/// The budget: [`BUDGET_VARIABLE`] if set, otherwise a quarter of the machine's physical
+/// memory (from `/proc/meminfo`), or 4 GiB where that cannot be read.
 pub fn default_budget_bytes() -> u64 {
+    if let Some(mib) = std::env::var(BUDGET_VARIABLE)
+        .ok()
+        .and_then(|v| v.trim().parse::<u64>().ok())
+        .filter(|&m| m > 0)
+    {
+        return mib.saturating_mul(1 << 20);
+    }
     let total = std::fs::read_to_string("/proc/meminfo").ok().and_then(|s| {
         s.lines()
             .find(|l| l.starts_with("MemTotal:"))
@@ -37,4 +50,27 @@ pub fn uniform_render_estimate_bytes(faces: usize, levels: u32) -> u64 {
     (faces as u64)
         .saturating_mul(1u64.checked_shl(2 * levels).unwrap_or(u64::MAX))
         .saturating_mul(UNIFORM_RENDER_BYTES_PER_TRIANGLE)
+}
+
+/// The peak memory of an adaptive render per output triangle: the hierarchy, the
+/// tessellation, the render mesh and the BVH build, with headroom: 500 bytes. Measured:
+/// `data/scenes/bunny.toml` at 1920×1080 (12.9 M triangles) peaks at 5350 MB resident,
+/// 413 bytes per triangle (`subtrace render`, release); `default.toml` at 1920×1080 at 2.85 GB
+/// of heap for 6.22 M, 458 bytes.
+pub const ADAPTIVE_RENDER_BYTES_PER_TRIANGLE: u64 = 500;
+
+/// Stitching makes more triangles than leaves (a leaf with hanging vertices becomes two to
+/// four): refinement plans each leaf at this many bytes, 1.2 output triangles per leaf
+/// (measured: 1.005 on `bunny.toml` at 1920×1080, 12.885 M leaves and 12.948 M triangles;
+/// 1.007 on `cube-blob.toml` at 320×240 when the budget stops it).
+pub const ADAPTIVE_RENDER_BYTES_PER_LEAF: u64 = ADAPTIVE_RENDER_BYTES_PER_TRIANGLE * 6 / 5;
+
+/// The most leaves adaptive refinement may make within `bytes`.
+pub fn adaptive_leaves_within(bytes: u64) -> usize {
+    usize::try_from(bytes / ADAPTIVE_RENDER_BYTES_PER_LEAF).unwrap_or(usize::MAX)
+}
+
+/// `bytes` in GiB, for messages.
+pub fn gib(bytes: u64) -> f64 {
+    bytes as f64 / f64::from(1u32 << 30)
 }

@@ -1,5 +1,5 @@
 //! Progress on a terminal: one line per phase of a render (refine with its pass and
-//! leaves, tessellate, BVH, trace with its tiles), drawn on stderr only when stderr is a
+//! leaves, tessellate, BVH, trace with its bands of rows), drawn on stderr only when stderr is a
 //! terminal, and cleared when the phase ends. The libraries draw nothing: refinement reports
 //! its passes through a callback and the integrator through [`subtrace_render::Progress`].
 
@@ -44,13 +44,15 @@ impl Progress {
         Phase { bar }
     }
 
-    /// The trace phase: a bar over the frame's tiles.
+    /// The trace phase: a bar over the frame's bands of rows.
     pub fn tiles(&self) -> Tiles {
         let bar = if self.visible {
             let bar = ProgressBar::new(0);
             bar.set_style(
-                ProgressStyle::with_template("trace {bar:40} {pos}/{len} tiles ({eta} left)")
-                    .expect("a valid template"),
+                ProgressStyle::with_template(
+                    "trace {bar:40} {pos}/{len} bands of rows ({eta} left)",
+                )
+                .expect("a valid template"),
             );
             bar
         } else {

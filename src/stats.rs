@@ -107,6 +107,8 @@ pub struct RenderStats {
     pub times: PhaseTimes,
     /// Peak resident memory of the process in bytes (Linux `VmHWM`), if known.
     pub peak_memory_bytes: Option<u64>,
+    /// The memory budget the render was planned within, in bytes.
+    pub memory_budget_bytes: u64,
 }
 
 impl RenderStats {
@@ -114,7 +116,7 @@ impl RenderStats {
     pub fn summary(&self) -> String {
         let t = &self.times;
         format!(
-            "{}: {} {} {}×{}: {} triangles (deepest level {}), {:.2} per covered pixel; load {:.2} s, build {:.2} s, refine {:.2} s, tessellate {:.2} s, bvh {:.2} s, trace {:.2} s, write {:.2} s; peak {:.0} MB",
+            "{}: {} {} {}×{}: {} triangles (deepest level {}), {:.2} per covered pixel; load {:.2} s, build {:.2} s, refine {:.2} s, tessellate {:.2} s, bvh {:.2} s, trace {:.2} s, write {:.2} s; peak {:.0} MB (budget {:.0} MB)",
             self.scene,
             self.mode,
             self.scheme,
@@ -130,7 +132,8 @@ impl RenderStats {
             t.bvh,
             t.trace,
             t.write,
-            self.peak_memory_bytes.unwrap_or(0) as f64 / 1e6
+            self.peak_memory_bytes.unwrap_or(0) as f64 / 1e6,
+            self.memory_budget_bytes as f64 / 1e6
         )
     }
 }

@@ -206,3 +206,54 @@ fn exr_layers_tessellation_and_safety() {
     assert!(String::from_utf8_lossy(&o.stdout).contains("scene-format.md"));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn adaptive_refinement_stops_within_the_memory_budget_and_says_so() {
+    let dir = scratch("budget");
+    let out = dir.join("blob.png");
+    let stats = dir.join("blob.json");
+    let scene = root().join("data/scenes/cube-blob.toml");
+    let run = |budget_mib: &str| {
+        Command::new(env!("CARGO_BIN_EXE_subtrace"))
+            .env("SUBTRACE_MEMORY_BUDGET_MIB", budget_mib)
+            .args([
+                "render",
+                scene.to_str().unwrap(),
+                "--set",
+                "output.width=320",
+                "--set",
+                "output.height=240",
+                "-o",
+                out.to_str().unwrap(),
+                "--stats",
+                stats.to_str().unwrap(),
+            ])
+            .output()
+            .expect("runs")
+    };
+    let read = || -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap()
+    };
+    // Unbounded (4 GiB): converges, no warning.
+    let o = run("4096");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        o.status.success() && !err.contains("memory budget"),
+        "{err}"
+    );
+    let free = read()["triangles"].as_u64().unwrap();
+    // 40 MiB: the film takes 4 MiB, 500 bytes per triangle leaves room for about 75 k.
+    let o = run("40");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("by the memory budget (0.0 GiB"), "{err}");
+    let s = read();
+    let triangles = s["triangles"].as_u64().unwrap();
+    assert_eq!(s["memory_budget_bytes"].as_u64(), Some(40 << 20));
+    assert!(
+        triangles < free && triangles * 500 + 320 * 240 * 55 <= 40 << 20,
+        "{triangles} triangles within 40 MiB (unbounded: {free})"
+    );
+    assert!(out.exists(), "the image is still written");
+    std::fs::remove_dir_all(&dir).ok();
+}

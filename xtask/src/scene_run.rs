@@ -301,6 +301,7 @@ mod tests {
             triangles_per_covered_pixel: 0.0,
             times: PhaseTimes::default(),
             peak_memory_bytes: None,
+            memory_budget_bytes: 0,
         }
     }
 

@@ -133,18 +133,24 @@ impl Film {
         Self {
             width,
             height,
-            pixels: vec![PixelValues::background([0.0; 3]); (width * height) as usize],
+            pixels: vec![PixelValues::background([0.0; 3]); width as usize * height as usize],
         }
+    }
+
+    /// The bytes a film of `width × height` pixels holds while it is rendered and written:
+    /// its pixels, and one 8-bit RGB layer at a time.
+    pub fn bytes_for(width: u32, height: u32) -> u64 {
+        (width as u64 * height as u64) * (size_of::<PixelValues>() as u64 + 3)
     }
 
     /// Sets pixel `(x, y)`.
     pub fn set(&mut self, x: u32, y: u32, v: PixelValues) {
-        self.pixels[(y * self.width + x) as usize] = v;
+        self.pixels[y as usize * self.width as usize + x as usize] = v;
     }
 
     /// Pixel `(x, y)`.
     pub fn get(&self, x: u32, y: u32) -> &PixelValues {
-        &self.pixels[(y * self.width + x) as usize]
+        &self.pixels[y as usize * self.width as usize + x as usize]
     }
 
     /// The deepest level any pixel shows.

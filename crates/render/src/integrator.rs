@@ -1,5 +1,5 @@
-//! The integrator (pbrt's `Integrator`): a frame traced in parallel tiles (rayon) with an
-//! image that does not depend on the thread count, every pixel's samples averaged for the
+//! The integrator (pbrt's `Integrator`): a frame traced in parallel bands of rows (rayon),
+//! straight into the film, with an image that does not depend on the thread count, every pixel's samples averaged for the
 //! beauty layer and the other layers from its first sample, and progress reported to a
 //! [`Progress`] the caller supplies (the library draws nothing).
 
@@ -11,7 +11,7 @@ use crate::traced::{SurfaceHit, TracedWorld};
 
 /// Where the integrator reports how far a frame is. Called from worker threads.
 pub trait Progress: Sync {
-    /// A frame of `total` work units (tiles) begins.
+    /// A frame of `total` work units (bands of rows) begins.
     fn start(&self, total: u64);
     /// `n` more units are done.
     fn advance(&self, n: u64);
@@ -36,35 +36,25 @@ impl TracedWorld {
         self.render_with(camera, &NoProgress)
     }
 
-    /// As [`TracedWorld::render`], reporting the tiles done to `progress` (from the worker
-    /// threads, in no particular order).
+    /// As [`TracedWorld::render`], reporting the bands of rows done to `progress` (from
+    /// the worker threads, in no particular order). Each band is traced into the film in
+    /// place, so a frame holds nothing beside its film.
     pub fn render_with(&self, camera: &Camera, progress: &dyn Progress) -> Film {
-        const TILE: u32 = 32;
-        let (w, h) = (camera.width, camera.height);
-        let tiles: Vec<(u32, u32)> = (0..h.div_ceil(TILE))
-            .flat_map(|ty| (0..w.div_ceil(TILE)).map(move |tx| (tx, ty)))
-            .collect();
-        progress.start(tiles.len() as u64);
-        let done: Vec<Vec<(u32, u32, PixelValues)>> = tiles
-            .par_iter()
-            .map(|&(tx, ty)| {
-                let mut out = Vec::with_capacity((TILE * TILE) as usize);
-                for y in ty * TILE..((ty + 1) * TILE).min(h) {
-                    for x in tx * TILE..((tx + 1) * TILE).min(w) {
-                        out.push((x, y, self.pixel(camera, x, y)));
-                    }
+        const BAND: usize = 8;
+        let (w, h) = (camera.width as usize, camera.height as usize);
+        let mut film = Film::new(camera.width, camera.height);
+        progress.start(h.div_ceil(BAND) as u64);
+        film.pixels
+            .par_chunks_mut(w * BAND)
+            .enumerate()
+            .for_each(|(band, pixels)| {
+                for (i, p) in pixels.iter_mut().enumerate() {
+                    let (x, y) = (i % w, band * BAND + i / w);
+                    *p = self.pixel(camera, x as u32, y as u32);
                 }
                 progress.advance(1);
-                out
-            })
-            .collect();
+            });
         progress.finish();
-        let mut film = Film::new(w, h);
-        for tile in done {
-            for (x, y, v) in tile {
-                film.set(x, y, v);
-            }
-        }
         film
     }
 

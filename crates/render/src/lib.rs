@@ -17,7 +17,7 @@
 //! | [`world`] | [`World`], [`RenderMesh`], [`Material`], [`Light`] |
 //! | [`traced`] | [`TracedWorld`]: the world's meshes in one BVH, local frame, closest hits as [`SurfaceHit`]s |
 //! | [`shading`] | materials and lights at a hit: Blinn-Phong, shadow rays, mirrors |
-//! | [`integrator`] | a frame in parallel tiles, samples, layers; [`Progress`] reporting |
+//! | [`integrator`] | a frame in parallel bands of rows, samples, layers; [`Progress`] reporting |
 //! | [`film`] | [`Film`] and its [`Layer`]s; PNG and EXR output; [`FilmError`] |
 //!
 //! # Example
