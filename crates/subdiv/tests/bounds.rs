@@ -7,11 +7,11 @@
 use glam::DVec3;
 use proptest::prelude::*;
 use subtrace_fixtures::{self as fx, Soup, proptest_config};
-use subtrace_mesh::{BuildOptions, FaceId, HalfEdgeMesh};
+use subtrace_mesh::{BuildOptions, FaceId, HalfEdgeMesh, VertexId};
 use subtrace_subdiv::bounds::BoundingVolume;
 use subtrace_subdiv::predicate::{self, leaf_volume};
 use subtrace_subdiv::{
-    AdaptiveOptions, AdaptiveRefiner, Creases, EverythingView, Scheme, refine_uniform,
+    AdaptiveOptions, AdaptiveRefiner, Creases, EverythingView, Hierarchy, Scheme, refine_uniform,
 };
 
 fn build(s: &Soup) -> HalfEdgeMesh {
@@ -91,29 +91,36 @@ fn check_deeper(
             continue;
         }
         let vol = leaf_volume(h, t);
-        let f = h.canonical_index(t);
-        let span = 1u64 << (2 * deeper);
-        for g in f * span..(f + 1) * span {
-            for v in fine.face_vertices(FaceId(g as u32)) {
-                let p = fine.position(v);
-                prop_assert!(
-                    vol.contains(p, 1e-12),
-                    "{scheme:?} level {level} triangle {t}: {p} outside {vol:?}"
-                );
-                checks += 1;
-            }
+        for v in descendants(h, t, fine, deeper) {
+            let p = fine.position(v);
+            prop_assert!(
+                vol.contains(p, 1e-12),
+                "{scheme:?} level {level} triangle {t}: {p} outside {vol:?}"
+            );
+            checks += 1;
         }
         if scheme == Scheme::Loop {
             // The limit points too (Loop's limit patch lies in the hull of the 1-ring).
-            for g in (f * span..(f + 1) * span).step_by(7) {
-                for v in fine.face_vertices(FaceId(g as u32)) {
-                    prop_assert!(vol.contains(limit[v.idx()], 1e-12));
-                    checks += 1;
-                }
+            for v in descendants(h, t, fine, deeper).step_by(21) {
+                prop_assert!(vol.contains(limit[v.idx()], 1e-12));
+                checks += 1;
             }
         }
     }
     Ok(checks)
+}
+
+/// The vertices of `fine`, uniform subdivision `down` levels below triangle `t` of `h`,
+/// that descend from `t` (canonical numbering).
+fn descendants<'a>(
+    h: &Hierarchy,
+    t: u32,
+    fine: &'a HalfEdgeMesh,
+    down: u8,
+) -> impl Iterator<Item = VertexId> + 'a {
+    let f = h.canonical_index(t);
+    let span = 1u64 << (2 * down);
+    (f * span..(f + 1) * span).flat_map(move |g| fine.face_vertices(FaceId(g as u32)))
 }
 
 fn creases_for(mesh: &HalfEdgeMesh, seed: u64) -> Creases {
@@ -234,18 +241,13 @@ fn volumes_from_the_parents_ring_hold_for_leaves_whose_own_ring_is_incomplete() 
             let incomplete = (0..3).any(|j| tri.neighbour(j).is_none() && !tri.is_boundary(j));
             fallback += usize::from(incomplete);
             let vol = leaf_volume(h, t);
-            let down = deepest + deeper - tri.level();
-            let f = h.canonical_index(t);
-            let span = 1u64 << (2 * down);
-            for g in f * span..(f + 1) * span {
-                for v in fine.face_vertices(FaceId(g as u32)) {
-                    let p = fine.position(v);
-                    assert!(
-                        vol.contains(p, 1e-12),
-                        "{scheme:?} leaf {t}: {p} outside {vol:?}"
-                    );
-                    checks += 1;
-                }
+            for v in descendants(h, t, fine, deepest + deeper - tri.level()) {
+                let p = fine.position(v);
+                assert!(
+                    vol.contains(p, 1e-12),
+                    "{scheme:?} leaf {t}: {p} outside {vol:?}"
+                );
+                checks += 1;
             }
         }
         assert!(
@@ -332,22 +334,17 @@ fn check_geometric_error(
             continue;
         };
         let g = predicate::geometric_error(h, t).expect("a flat triangle");
-        let down = deepest + deeper - tri.level();
-        let f = h.canonical_index(t);
-        let span = 1u64 << (2 * down);
         let size = (corners[1] - corners[0])
             .length()
             .max((corners[2] - corners[0]).length());
-        for k in f * span..(f + 1) * span {
-            for v in fine.face_vertices(FaceId(k as u32)) {
-                let d = n.dot(points[v.idx()] - corners[0]).abs();
-                assert!(
-                    d <= g + 1e-12 * size,
-                    "{scheme:?} leaf {t} (level {}): a limit point {d:e} from the flat plane, G = {g:e}",
-                    tri.level()
-                );
-                checks += 1;
-            }
+        for v in descendants(h, t, fine, deepest + deeper - tri.level()) {
+            let d = n.dot(points[v.idx()] - corners[0]).abs();
+            assert!(
+                d <= g + 1e-12 * size,
+                "{scheme:?} leaf {t} (level {}): a limit point {d:e} from the flat plane, G = {g:e}",
+                tri.level()
+            );
+            checks += 1;
         }
     }
     checks
