@@ -182,38 +182,58 @@ fn cargo() -> Command {
     Command::new(std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into()))
 }
 
+/// From a dev build, re-runs `cargo xtask ARGS` from a release build (timings need one) and
+/// returns `true`; from a release build returns `false` and the caller goes on.
+///
+/// # Errors
+///
+/// Cargo cannot run, or the release run fails.
+pub fn rerun_in_release(args: &[&str]) -> anyhow::Result<bool> {
+    if profile() == "release" {
+        return Ok(false);
+    }
+    eprintln!(
+        "xtask: re-running from a release build (cargo run --release -p xtask -- {})",
+        args.join(" ")
+    );
+    let status = cargo()
+        .args(["run", "--release", "-p", "xtask", "--"])
+        .args(args)
+        .current_dir(workspace_root())
+        .status()
+        .context("cannot run cargo")?;
+    if !status.success() {
+        bail!("the release run failed ({status})");
+    }
+    Ok(true)
+}
+
 /// Runs `cargo xtask bench`. From a dev build it re-runs itself from a release build
 /// (timings of the end-to-end suite need one).
 ///
 /// # Errors
 ///
-/// A failed `cargo bench`, a failed suite or an unwritable report.
-pub fn run(suite: &str, skip_criterion: bool, skip_suite: bool) -> anyhow::Result<PathBuf> {
+/// A failed `cargo bench`, a failed suite or an unwritable report. A comparison with Embree
+/// that cannot run is reported in the table, not an error.
+pub fn run(
+    suite: &str,
+    skip_criterion: bool,
+    skip_suite: bool,
+    skip_peer: bool,
+) -> anyhow::Result<PathBuf> {
     let root = workspace_root();
     let out = target_dir().join("bench");
-    if profile() != "release" {
-        eprintln!("bench: re-running from a release build (cargo run --release -p xtask -- bench)");
-        let mut c = cargo();
-        c.args([
-            "run",
-            "--release",
-            "-p",
-            "xtask",
-            "--",
-            "bench",
-            "--suite",
-            suite,
-        ]);
-        if skip_criterion {
-            c.arg("--skip-criterion");
+    let mut args = vec!["bench", "--suite", suite];
+    for (skip, flag) in [
+        (skip_criterion, "--skip-criterion"),
+        (skip_suite, "--skip-suite"),
+        (skip_peer, "--skip-peer"),
+    ] {
+        if skip {
+            args.push(flag);
         }
-        if skip_suite {
-            c.arg("--skip-suite");
-        }
-        let status = c.current_dir(&root).status().context("cannot run cargo")?;
-        if !status.success() {
-            bail!("the release bench failed ({status})");
-        }
+    }
+    if rerun_in_release(&args)? {
         return Ok(out.join("report.md"));
     }
     std::fs::create_dir_all(&out)?;
@@ -239,9 +259,18 @@ pub fn run(suite: &str, skip_criterion: bool, skip_suite: bool) -> anyhow::Resul
         &target_dir().join("criterion"),
         (!skip_criterion).then_some(started),
     )?;
+    let mut report = markdown(results.as_ref(), &criterion);
+    if !skip_peer {
+        report.push_str("\n## Against Embree (`cargo xtask peer`)\n\n");
+        match crate::peer::run() {
+            Ok((_, peer)) => report.push_str(&crate::peer::markdown(&peer)),
+            Err(e) => {
+                let _ = writeln!(report, "Not run: {e:#}");
+            }
+        }
+    }
     let path = out.join("report.md");
-    std::fs::write(&path, markdown(results.as_ref(), &criterion))
-        .with_context(|| format!("{}: cannot write", path.display()))?;
+    std::fs::write(&path, report).with_context(|| format!("{}: cannot write", path.display()))?;
     Ok(path)
 }
 

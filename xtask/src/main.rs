@@ -15,6 +15,7 @@
 //! | [`report`] | `results.json`, `report.md`, self-contained `index.html` |
 //! | [`render_suite`] | the `render-suite` and `bless` commands |
 //! | [`bench`] | the `bench` command |
+//! | [`peer`] | the `peer` command: our ray search against Embree on the same rays |
 //! | [`heap_peak`] | the counting allocator that measures each render's peak heap |
 //!
 //! # Example
@@ -23,11 +24,13 @@
 //! cargo xtask render-suite --suite quick        # target/render-suite/index.html
 //! cargo xtask bless --suite quick               # rewrite data/scenes/*.quick.ref.png
 //! cargo xtask bench                             # target/bench/report.md
+//! cargo xtask peer                              # target/peer/report.md (Embree via Python)
 //! ```
 
 mod bench;
 mod heap_peak;
 mod image_diff;
+mod peer;
 mod plots;
 mod render_suite;
 mod report;
@@ -102,7 +105,20 @@ Timings from this (dev) build are indicative; `cargo xtask bench` measures from 
         /// Do not run the suite.
         #[arg(long)]
         skip_suite: bool,
+        /// Do not run the comparison with Embree (`cargo xtask peer`).
+        #[arg(long)]
+        skip_peer: bool,
     },
+    /// Our ray search against Embree 4 on the same triangles and rays; write target/peer/report.md.
+    ///
+    /// Cases: the bunny uniformly subdivided to levels 3 and 5 at the limit, and the 1080p
+    /// adaptive tessellations (paper criterion) of default.toml and bunny.toml; one frame of
+    /// 1920×1080 primary rays through the pixel centres. Reports rays/s (one thread and two),
+    /// build times, the pixels whose coverage the two tracers disagree on, and the share of
+    /// covered pixels where both hit the same triangle. Embree runs from Python (the embreex
+    /// package, with numpy, in a virtual environment made under target/peer/venv; it needs
+    /// python3 with venv and PyPI). Runs from a release build (a dev build re-runs itself).
+    Peer,
 }
 
 fn run(cli: Cli) -> anyhow::Result<bool> {
@@ -137,9 +153,19 @@ fn run(cli: Cli) -> anyhow::Result<bool> {
             suite,
             skip_criterion,
             skip_suite,
+            skip_peer,
         } => {
-            let p = bench::run(&suite, skip_criterion, skip_suite)?;
+            let p = bench::run(&suite, skip_criterion, skip_suite, skip_peer)?;
             eprintln!("bench: {}", p.display());
+            Ok(true)
+        }
+        Task::Peer => {
+            if bench::rerun_in_release(&["peer"])? {
+                return Ok(true);
+            }
+            let (p, _) = peer::run()?;
+            print!("{}", std::fs::read_to_string(&p)?);
+            eprintln!("peer: {}", p.display());
             Ok(true)
         }
     }

@@ -1,0 +1,394 @@
+//! `cargo xtask peer`: our ray search against Embree 4 on the same triangles and the same
+//! rays. For each case it writes a tessellation and one frame's primary rays (pinhole,
+//! 1920×1080, pixel centres) under `target/peer/`, times our BVH build and our closest-hit
+//! search (one thread and two), runs Embree through the `embreex` package in a Python
+//! virtual environment it makes under `target/peer/venv` (numpy and embreex from PyPI), and
+//! reports the ratios, the pixels whose coverage the two disagree on, and the share of
+//! covered pixels where both hit the same triangle.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+use anyhow::{Context, anyhow, bail};
+use glam::Vec3;
+use rayon::prelude::*;
+use subtrace::job;
+use subtrace::progress::Progress;
+use subtrace::scene::Scene;
+use subtrace::stats::PhaseTimes;
+use subtrace_render::{Bvh, Camera};
+use subtrace_subdiv::{Creases, Tessellation, refine_uniform};
+
+use crate::bench::{target_dir, workspace_root};
+
+/// The embreex release measured here.
+const EMBREEX: &str = "embreex==4.4.0.post1";
+/// Timed runs per figure; the best is kept (shared machines are noisy).
+const REPEATS: usize = 3;
+const WIDTH: u32 = 1920;
+const HEIGHT: u32 = 1080;
+
+/// One case's figures.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PeerResult {
+    /// The case.
+    pub name: String,
+    /// Triangles.
+    pub triangles: usize,
+    /// Rays traced.
+    pub rays: usize,
+    /// Our build, best of [`REPEATS`], seconds.
+    pub ours_build: f64,
+    /// Our trace of every ray on one thread, seconds.
+    pub ours_trace_1: f64,
+    /// The same on two threads.
+    pub ours_trace_2: f64,
+    /// Embree's build and commit, seconds.
+    pub embree_build: f64,
+    /// Embree's trace of every ray (one thread, `rtcIntersect1` per ray), seconds.
+    pub embree_trace: f64,
+    /// Rays one tracer hits and the other misses.
+    pub coverage_disagreement: usize,
+    /// Of the rays both hit, the share hitting the same triangle.
+    pub same_triangle: f64,
+}
+
+/// The triangles of a case, in world coordinates.
+struct Case {
+    name: String,
+    positions: Vec<Vec3>,
+    triangles: Vec<[u32; 3]>,
+    camera: Camera,
+}
+
+fn scene(name: &str, extra: &[&str]) -> anyhow::Result<Scene> {
+    let mut sets = vec![
+        format!("output.width={WIDTH}"),
+        format!("output.height={HEIGHT}"),
+    ];
+    sets.extend(extra.iter().map(|s| s.to_string()));
+    Scene::load(
+        &workspace_root()
+            .join("data/scenes")
+            .join(format!("{name}.toml")),
+        &sets,
+    )
+}
+
+/// Every object of `scene` subdivided as the scene asks (adaptive: the paper's criterion
+/// unless the scene says otherwise), merged.
+fn tessellate(name: &str, scene: &Scene) -> anyhow::Result<Case> {
+    let camera = job::camera_of(scene).map_err(|e| e.error)?;
+    let mut times = PhaseTimes::default();
+    let meshes = job::load(scene, &mut times).map_err(|e| e.error)?;
+    let (plans, mut budget) = job::plan(scene, &meshes).map_err(|e| e.error)?;
+    let (mut positions, mut triangles) = (Vec::new(), Vec::new());
+    for (i, (mesh, plan)) in meshes.iter().zip(&plans).enumerate() {
+        let (t, _) = job::subdivide(
+            scene,
+            i,
+            mesh,
+            plan,
+            &camera,
+            &mut budget,
+            &mut times,
+            &Progress::hidden(),
+        );
+        append(&mut positions, &mut triangles, &t);
+    }
+    Ok(Case {
+        name: name.to_string(),
+        positions,
+        triangles,
+        camera,
+    })
+}
+
+fn append(positions: &mut Vec<Vec3>, triangles: &mut Vec<[u32; 3]>, t: &Tessellation) {
+    let base = positions.len() as u32;
+    positions.extend(t.positions.iter().map(|p| p.as_vec3()));
+    triangles.extend(t.triangles.iter().map(|tri| tri.map(|k| k + base)));
+}
+
+/// The bunny of `bunny.toml` uniformly subdivided to `levels`, at the limit.
+fn uniform_bunny(levels: usize) -> anyhow::Result<Case> {
+    let s = scene("bunny", &[])?;
+    let camera = job::camera_of(&s).map_err(|e| e.error)?;
+    let mut times = PhaseTimes::default();
+    let meshes = job::load(&s, &mut times).map_err(|e| e.error)?;
+    let u = refine_uniform(
+        &meshes[0],
+        s.config.subdivision.scheme,
+        levels,
+        &Creases::none(),
+    );
+    let (mut positions, mut triangles) = (Vec::new(), Vec::new());
+    append(&mut positions, &mut triangles, &u.tessellation());
+    Ok(Case {
+        name: format!("bunny, uniform Loop L{levels} at the limit"),
+        positions,
+        triangles,
+        camera,
+    })
+}
+
+/// The cases the issue names: the bunny at L3 and L5, and the 1080p adaptive tessellations
+/// of `default.toml` and `bunny.toml` with the paper's criterion.
+fn cases() -> anyhow::Result<Vec<Case>> {
+    let paper = ["subdivision.criterion=paper", "subdivision.mode=adaptive"];
+    let mut out = vec![uniform_bunny(3)?, uniform_bunny(5)?];
+    for name in ["default", "bunny"] {
+        let s = scene(name, &paper)?;
+        out.push(tessellate(
+            &format!("{name}.toml, adaptive (paper) at 1080p"),
+            &s,
+        )?);
+    }
+    Ok(out)
+}
+
+fn write_f32(path: &Path, rows: impl Iterator<Item = [f32; 3]>) -> anyhow::Result<()> {
+    let bytes: Vec<u8> = rows.flatten().flat_map(f32::to_le_bytes).collect();
+    std::fs::write(path, bytes).with_context(|| format!("{}: cannot write", path.display()))
+}
+
+fn best(mut f: impl FnMut()) -> f64 {
+    (0..REPEATS)
+        .map(|_| {
+            let t = Instant::now();
+            f();
+            t.elapsed().as_secs_f64()
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// The Python of the virtual environment, made (with numpy and embreex) if it is not there.
+fn python(dir: &Path) -> anyhow::Result<PathBuf> {
+    let venv = dir.join("venv");
+    let py = venv.join("bin/python");
+    let ready = Command::new(&py)
+        .args(["-c", "import numpy, embreex"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if ready {
+        return Ok(py);
+    }
+    eprintln!("peer: making a Python environment in {}", venv.display());
+    let made = Command::new("python3")
+        .args(["-m", "venv"])
+        .arg(&venv)
+        .status()
+        .map_err(|e| {
+            anyhow!(
+                "cargo xtask peer needs python3 ({e}); install Python 3 with venv and pip \
+(Debian: apt-get install python3 python3-venv)"
+            )
+        })?;
+    if !made.success() {
+        bail!(
+            "python3 -m venv failed; install the venv module (Debian: apt-get install python3-venv)"
+        );
+    }
+    let pip = Command::new(venv.join("bin/pip"))
+        .args(["install", "--quiet", "numpy", EMBREEX])
+        .status()
+        .context("cannot run pip")?;
+    if !pip.success() {
+        bail!("pip install numpy {EMBREEX} failed (it needs PyPI)");
+    }
+    Ok(py)
+}
+
+#[derive(serde::Deserialize)]
+struct EmbreeTimes {
+    build_s: f64,
+    trace_s: f64,
+}
+
+fn measure(case: &Case, dir: &Path, py: &Path) -> anyhow::Result<PeerResult> {
+    let stem = case
+        .name
+        .split([',', '.'])
+        .next()
+        .unwrap_or("case")
+        .to_string()
+        + &format!("-{}", case.triangles.len());
+    let base = dir.join(&stem);
+    let file = |ext: &str| PathBuf::from(format!("{}.{ext}.bin", base.display()));
+    let c = &case.camera;
+    let rays: Vec<(Vec3, Vec3)> = (0..c.height)
+        .flat_map(|y| (0..c.width).map(move |x| (x, y)))
+        .map(|(x, y)| {
+            let (o, d) = c.ray(f64::from(x) + 0.5, f64::from(y) + 0.5);
+            (o.as_vec3(), d.as_vec3())
+        })
+        .collect();
+    write_f32(
+        &file("vertices"),
+        case.positions.iter().map(|p| p.to_array()),
+    )?;
+    let faces: Vec<u8> = case
+        .triangles
+        .iter()
+        .flatten()
+        .flat_map(|&k| (k as i32).to_le_bytes())
+        .collect();
+    std::fs::write(file("faces"), faces)?;
+    write_f32(&file("origins"), rays.iter().map(|r| r.0.to_array()))?;
+    write_f32(&file("directions"), rays.iter().map(|r| r.1.to_array()))?;
+
+    let mut bvh = None;
+    let ours_build = best(|| bvh = Some(Bvh::new(&case.positions, &case.triangles)));
+    let bvh = bvh.expect("built");
+    let trace = |threads: usize| -> (f64, Vec<i32>) {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("a pool");
+        let mut hits = Vec::new();
+        let t = best(|| {
+            hits = pool.install(|| {
+                rays.par_iter()
+                    .with_min_len(4096)
+                    .map(|&(o, d)| {
+                        bvh.closest_hit(o, d, 0.0, f32::INFINITY)
+                            .map_or(-1, |h| h.triangle as i32)
+                    })
+                    .collect()
+            })
+        });
+        (t, hits)
+    };
+    let (ours_trace_1, ours) = trace(1);
+    let (ours_trace_2, _) = trace(2);
+
+    let out = Command::new(py)
+        .arg(workspace_root().join("xtask/assets/peer_embree.py"))
+        .arg(dir)
+        .arg(&stem)
+        .arg(REPEATS.to_string())
+        .output()
+        .context("cannot run the Embree script")?;
+    if !out.status.success() {
+        bail!(
+            "the Embree script failed: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let times: EmbreeTimes = serde_json::from_slice(&out.stdout).context("Embree's times")?;
+    let theirs: Vec<i32> = std::fs::read(file("embree-hits"))?
+        .chunks_exact(4)
+        .map(|b| i32::from_le_bytes(b.try_into().expect("four bytes")))
+        .collect();
+    if theirs.len() != ours.len() {
+        bail!("Embree answered {} rays of {}", theirs.len(), ours.len());
+    }
+    let disagree = ours
+        .iter()
+        .zip(&theirs)
+        .filter(|(a, b)| (**a < 0) != (**b < 0))
+        .count();
+    let both: Vec<(i32, i32)> = ours
+        .iter()
+        .zip(&theirs)
+        .filter(|(a, b)| **a >= 0 && **b >= 0)
+        .map(|(a, b)| (*a, *b))
+        .collect();
+    let same = both.iter().filter(|(a, b)| a == b).count();
+    for ext in ["vertices", "faces", "origins", "directions", "embree-hits"] {
+        std::fs::remove_file(file(ext)).ok();
+    }
+    Ok(PeerResult {
+        name: case.name.clone(),
+        triangles: case.triangles.len(),
+        rays: rays.len(),
+        ours_build,
+        ours_trace_1,
+        ours_trace_2,
+        embree_build: times.build_s,
+        embree_trace: times.trace_s,
+        coverage_disagreement: disagree,
+        same_triangle: if both.is_empty() {
+            1.0
+        } else {
+            same as f64 / both.len() as f64
+        },
+    })
+}
+
+/// The table of `results`.
+pub fn markdown(results: &[PeerResult]) -> String {
+    let mut s = String::from(
+        "| case | triangles | ours Mrays/s (1 thread) | ours, 2 threads (scaling) | Embree Mrays/s (1 thread) | ours / Embree | ours build | Embree build + commit | Embree / ours build time | coverage disagreement | same triangle |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+    );
+    for r in results {
+        let mrays = |t: f64| r.rays as f64 / t / 1e6;
+        let _ = writeln!(
+            s,
+            "| {} | {:.2} M | {:.2} | {:.2} ({:.2}×) | {:.2} | **{:.2}** | {:.2} s | {:.2} s | **{:.2}** | {} px | {:.4} % |",
+            r.name,
+            r.triangles as f64 / 1e6,
+            mrays(r.ours_trace_1),
+            mrays(r.ours_trace_2),
+            r.ours_trace_1 / r.ours_trace_2,
+            mrays(r.embree_trace),
+            r.embree_trace / r.ours_trace_1,
+            r.ours_build,
+            r.embree_build,
+            r.embree_build / r.ours_build,
+            r.coverage_disagreement,
+            100.0 * r.same_triangle
+        );
+    }
+    s.push_str(&format!(
+        "\nSame triangles and the same {WIDTH}×{HEIGHT} primary rays (pixel centres) for both; best of {REPEATS} runs each. Ours: `subtrace_render::Bvh::new` and `closest_hit`; Embree: {EMBREEX} (`scene.run`, one `rtcIntersect1` per ray, one thread; its build and commit use its own threads). Ratios above 1 favour us.\n"
+    ));
+    s
+}
+
+/// Runs `cargo xtask peer`: measures every case and writes `target/peer/report.md`.
+///
+/// # Errors
+///
+/// No Python, a failed install, a failed Embree run, or a scene that does not load.
+pub fn run() -> anyhow::Result<(PathBuf, Vec<PeerResult>)> {
+    let dir = target_dir().join("peer");
+    std::fs::create_dir_all(&dir)?;
+    let py = python(&dir)?;
+    let mut results = Vec::new();
+    for case in cases()? {
+        eprintln!("peer: {} ({} triangles)", case.name, case.triangles.len());
+        results.push(measure(&case, &dir, &py)?);
+    }
+    let path = dir.join("report.md");
+    std::fs::write(&path, markdown(&results))?;
+    Ok((path, results))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_table_gives_rates_and_ratios() {
+        let r = PeerResult {
+            name: "case".into(),
+            triangles: 2_000_000,
+            rays: 2_000_000,
+            ours_build: 1.0,
+            ours_trace_1: 0.5,
+            ours_trace_2: 0.25,
+            embree_build: 2.0,
+            embree_trace: 0.25,
+            coverage_disagreement: 3,
+            same_triangle: 0.5,
+        };
+        let md = markdown(&[r]);
+        assert!(
+            md.contains("| case | 2.00 M | 4.00 | 8.00 (2.00×) | 8.00 | **0.50** | 1.00 s | 2.00 s | **2.00** | 3 px | 50.0000 % |"),
+            "{md}"
+        );
+    }
+}
