@@ -14,7 +14,7 @@
 //! | [`plots`] | the report's plots (plotters, bundled font) |
 //! | [`report`] | `results.json`, `report.md`, self-contained `index.html` |
 //! | [`render_suite`] | the `render-suite` and `bless` commands |
-//! | [`bench`] | the `bench` command |
+//! | [`bench`](mod@bench) | the `bench` command |
 //! | [`peer`] | the `peer` command: our ray search against Embree on the same rays |
 //! | [`heap_peak`] | the counting allocator that measures each render's peak heap |
 //!

@@ -1,8 +1,8 @@
 //! Non-uniform subdivision, `T^{k+1} = F(Q(T^k))` (`docs/algorithm.md`, "Notation" to
 //! "The existence rule"): each pass evaluates the predicate `P` on the fresh leaves
 //! ([`crate::predicate`]), gathers `T̂^k`, extends it by the local areas `D(t)` to
-//! `Q(T^k)` and splits `Q(T^k)` under the existence rule ([`crate::local_area`]), one leaf
-//! at a time ([`crate::split`]). This file keeps the loop, its options and its statistics.
+//! `Q(T^k)` and splits `Q(T^k)` under the existence rule (`local_area.rs`), one leaf
+//! at a time (`split.rs`). This file keeps the loop, its options and its statistics.
 
 use std::time::{Duration, Instant};
 

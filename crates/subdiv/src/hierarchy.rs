@@ -2,7 +2,7 @@
 //! vertices have one identity across trees; triangles know their same-level edge
 //! neighbours, so a vertex's fan at a level is walked without hashing. Splits obey the
 //! existence rule (`docs/algorithm.md`, "The existence rule"), whose recursive closure lives
-//! in [`crate::local_area`].
+//! in `local_area.rs`.
 //!
 //! # Storage
 //!
@@ -215,7 +215,7 @@ fn prev3(j: usize) -> usize {
 
 impl Hierarchy {
     /// The level-0 hierarchy of `mesh`: one base triangle per face, linked across edges;
-    /// limits and normals are not yet computed (see [`crate::patch`]).
+    /// limits and normals are not yet computed (see `AdaptiveRefiner::new`).
     pub fn new(mesh: &HalfEdgeMesh, scheme: Scheme, creases: &Creases) -> Self {
         let level_vertices = mesh
             .positions()
@@ -349,7 +349,7 @@ impl Hierarchy {
     /// calling `visit(triangle, corner)` for each of its triangles in order (from the
     /// boundary on the boundary). Returns whether the centre is on the boundary, or `None`
     /// if a triangle of the fan does not exist at this level (after visiting some).
-    /// [`crate::fan::Fan::gather`] builds the ring from it.
+    /// `fan::Fan::gather` builds the ring from it.
     pub(crate) fn walk_fan(
         &self,
         t: u32,

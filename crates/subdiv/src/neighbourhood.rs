@@ -1,6 +1,6 @@
 //! How masks read a neighbourhood, whatever topology holds it: the two traits between the
 //! scheme rules of [`crate::scheme`] and the topologies that store the points, a half-edge
-//! mesh ([`crate::star`]) and the adaptive hierarchy's fans ([`crate::fan`]). The masks
+//! mesh (`star.rs`) and the adaptive hierarchy's fans (`fan.rs`). The masks
 //! are applied once, in [`crate::stencil`], over these traits, so uniform and adaptive
 //! refinement run the same code (as OpenSubdiv keeps its `sdc` rules apart from its `vtr`
 //! topology).

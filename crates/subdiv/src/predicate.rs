@@ -4,7 +4,7 @@
 //! resolution — and some ray of the frame hits the leaf's bounding volume `B(t)`.
 //!
 //! Each leaf keeps the subset of the frame's rays that hit its volume, restricted from its
-//! parent's ([`RaySubsets`]), so the ray work grows with rays × depth. A leaf's `P` depends
+//! parent's (`RaySubsets`), so the ray work grows with rays × depth. A leaf's `P` depends
 //! only on the leaf, so evaluating it once, in the pass after the leaf was made, is the same
 //! as evaluating every leaf in every pass.
 
