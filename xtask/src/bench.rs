@@ -3,27 +3,13 @@
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use anyhow::{Context, bail};
 use serde::Deserialize;
 
-use crate::render_suite::{profile, render_suite};
+use crate::render_suite::render_suite;
 use crate::report::SuiteResults;
-
-/// The workspace root.
-pub fn workspace_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .expect("xtask lives in the workspace")
-        .to_path_buf()
-}
-
-/// The target folder (`CARGO_TARGET_DIR` or `target/` in the workspace).
-pub fn target_dir() -> PathBuf {
-    std::env::var_os("CARGO_TARGET_DIR")
-        .map_or_else(|| workspace_root().join("target"), PathBuf::from)
-}
+use crate::workspace::{cargo, rerun_in_release, target_dir, workspace_root};
 
 /// One criterion benchmark's figures.
 #[derive(Clone, Debug, PartialEq)]
@@ -176,36 +162,6 @@ pub fn markdown(suite: Option<&SuiteResults>, criterion: &[CriterionResult]) -> 
     }
     m.push_str("\nThroughput elements: rays for `rays/*`, output triangles for `uniform/*` and `adaptive/*` (vertices for the limit positions), input triangles for `build/*` and `ply/*`.\n");
     m
-}
-
-fn cargo() -> Command {
-    Command::new(std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into()))
-}
-
-/// From a dev build, re-runs `cargo xtask ARGS` from a release build (timings need one) and
-/// returns `true`; from a release build returns `false` and the caller goes on.
-///
-/// # Errors
-///
-/// Cargo cannot run, or the release run fails.
-pub fn rerun_in_release(args: &[&str]) -> anyhow::Result<bool> {
-    if profile() == "release" {
-        return Ok(false);
-    }
-    eprintln!(
-        "xtask: re-running from a release build (cargo run --release -p xtask -- {})",
-        args.join(" ")
-    );
-    let status = cargo()
-        .args(["run", "--release", "-p", "xtask", "--"])
-        .args(args)
-        .current_dir(workspace_root())
-        .status()
-        .context("cannot run cargo")?;
-    if !status.success() {
-        bail!("the release run failed ({status})");
-    }
-    Ok(true)
 }
 
 /// Runs `cargo xtask bench`. From a dev build it re-runs itself from a release build

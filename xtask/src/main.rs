@@ -16,6 +16,7 @@
 //! | [`render_suite`] | the `render-suite` and `bless` commands |
 //! | [`bench`](mod@bench) | the `bench` command |
 //! | [`peer`] | the `peer` command: our ray search against Embree on the same rays |
+//! | [`workspace`] | the workspace and target folders; re-running a task from a release build |
 //! | [`heap_peak`] | the counting allocator that measures each render's peak heap |
 //!
 //! # Example
@@ -37,6 +38,7 @@ mod report;
 mod scene_run;
 mod suite;
 mod sweep;
+mod workspace;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -131,7 +133,7 @@ fn run(cli: Cli) -> anyhow::Result<bool> {
     }
     match cli.command {
         Task::RenderSuite { suite, out } => {
-            let out = out.unwrap_or_else(|| bench::target_dir().join("render-suite"));
+            let out = out.unwrap_or_else(|| workspace::target_dir().join("render-suite"));
             let r = render_suite::render_suite(&suite, &out)?;
             let failures = r.failures();
             eprintln!(
@@ -160,7 +162,7 @@ fn run(cli: Cli) -> anyhow::Result<bool> {
             Ok(true)
         }
         Task::Peer => {
-            if bench::rerun_in_release(&["peer"])? {
+            if workspace::rerun_in_release(&["peer"])? {
                 return Ok(true);
             }
             let (p, _) = peer::run()?;

@@ -21,7 +21,7 @@ use subtrace::stats::PhaseTimes;
 use subtrace_render::{Bvh, Camera};
 use subtrace_subdiv::{Creases, Tessellation, refine_uniform};
 
-use crate::bench::{target_dir, workspace_root};
+use crate::workspace::{target_dir, workspace_root};
 
 /// The embreex release measured here.
 const EMBREEX: &str = "embreex==4.4.0.post1";
