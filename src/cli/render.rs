@@ -18,7 +18,7 @@ use crate::scene::Scene;
     after_help = "The scene format is documented in docs/scene-format.md. The output's extension picks the format: \
 .png writes the beauty image (8-bit sRGB), .exr every layer as f32 channels. Extra PNG layers go beside the image as NAME.LAYER.png.\n\
 Outputs are written to a temporary file and renamed; an existing output is replaced (renders are meant to be re-run), an input never.\n\
-Memory: a render plans within a budget, a quarter of this machine's memory (SUBTRACE_MEMORY_BUDGET_MIB sets another): an image whose film or a uniform level that would not fit is refused at once; adaptive refinement stops, with a warning, where its triangles would pass it.\n\
+Memory: a render plans within a budget, a quarter of this machine's memory (SUBTRACE_MEMORY_BUDGET_MIB sets another). A film or a uniform level that would not fit is refused at once; adaptive refinement stops, with a warning, where its triangles would pass the budget.\n\
 On a terminal each phase shows a progress line (refine with its pass and leaves, tessellate, BVH, trace with its bands of rows); the one-line summary follows.\n\
 Exit codes: 0 done, 1 failure while running, 2 bad usage or a bad scene.\n\n\
 Example: subtrace render data/scenes/default.toml -o /tmp/bunny.png --layer level --stats /tmp/stats.json"
