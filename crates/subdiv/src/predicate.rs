@@ -1,7 +1,9 @@
 //! The selection predicate `P` (`docs/algorithm.md`, "The selection predicate P"):
 //! `P(t) = 1` iff `ε(t) > ε_d` — the largest angle at the eye between two of `t`'s corners
 //! (on the limit surface for Loop, at their positions for the butterfly) exceeds the angular
-//! resolution — and some ray of the frame hits the leaf's bounding volume `B(t)`.
+//! resolution — and some ray of the frame hits the leaf's bounding volume `B(t)`. With the
+//! error criterion ([`crate::image_error`], beyond the paper) the first half becomes "the
+//! image would show an error above the tolerances".
 //!
 //! Each leaf keeps the subset of the frame's rays that hit its volume, restricted from its
 //! parent's (`RaySubsets`), so the ray work grows with rays × depth. A leaf's `P` depends
