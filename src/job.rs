@@ -350,22 +350,29 @@ pub fn trace(world: World, camera: &Camera, times: &mut PhaseTimes, progress: &P
     film
 }
 
-/// Runs a scene, with phase progress on a terminal.
-///
-/// # Errors
-///
-/// Bad input (meshes, camera, a uniform level over the memory budget) or failures.
-pub fn run(scene: &Scene) -> Result<Rendered, CliError> {
-    run_with(scene, &Progress::on_terminal())
+/// A scene's objects as triangles (steps 1 to 3), with what they cost.
+#[derive(Debug)]
+pub struct Subdivided {
+    /// The scene's camera.
+    pub camera: Camera,
+    /// Each object's plan.
+    pub plans: Vec<Plan>,
+    /// Each object's triangles, in world coordinates.
+    pub tessellations: Vec<Tessellation>,
+    /// Each object's figures.
+    pub objects: Vec<ObjectStats>,
+    /// The memory budget and what the objects took of it.
+    pub budget: Budget,
+    /// Seconds so far.
+    pub times: PhaseTimes,
 }
 
-/// Runs a scene, showing its phases on `progress`.
+/// Steps 1 to 3: loads, plans and subdivides every object of `scene`.
 ///
 /// # Errors
 ///
-/// As [`run`].
-pub fn run_with(scene: &Scene, progress: &Progress) -> Result<Rendered, CliError> {
-    let cfg = &scene.config;
+/// As [`run`], but for tracing.
+pub fn subdivide_scene(scene: &Scene, progress: &Progress) -> Result<Subdivided, CliError> {
     let camera = camera_of(scene)?;
     let mut times = PhaseTimes::default();
     let meshes = load(scene, &mut times)?;
@@ -386,7 +393,40 @@ pub fn run_with(scene: &Scene, progress: &Progress) -> Result<Rendered, CliError
         tessellations.push(tess);
         objects.push(stats);
     }
-    drop(meshes);
+    Ok(Subdivided {
+        camera,
+        plans,
+        tessellations,
+        objects,
+        budget,
+        times,
+    })
+}
+
+/// Runs a scene, with phase progress on a terminal.
+///
+/// # Errors
+///
+/// Bad input (meshes, camera, a uniform level over the memory budget) or failures.
+pub fn run(scene: &Scene) -> Result<Rendered, CliError> {
+    run_with(scene, &Progress::on_terminal())
+}
+
+/// Runs a scene, showing its phases on `progress`.
+///
+/// # Errors
+///
+/// As [`run`].
+pub fn run_with(scene: &Scene, progress: &Progress) -> Result<Rendered, CliError> {
+    let cfg = &scene.config;
+    let Subdivided {
+        camera,
+        plans,
+        tessellations,
+        objects,
+        budget,
+        mut times,
+    } = subdivide_scene(scene, progress)?;
     let world = world_of(scene, &tessellations, &plans);
     let film = trace(world, &camera, &mut times, progress);
     // Plain objects are not subdivided: only subdivided tessellations are kept.

@@ -80,29 +80,16 @@ fn scene(name: &str, extra: &[&str]) -> anyhow::Result<Scene> {
 /// Every object of `scene` subdivided as the scene asks (adaptive: the paper's criterion
 /// unless the scene says otherwise), merged.
 fn tessellate(name: &str, scene: &Scene) -> anyhow::Result<Case> {
-    let camera = job::camera_of(scene).map_err(|e| e.error)?;
-    let mut times = PhaseTimes::default();
-    let meshes = job::load(scene, &mut times).map_err(|e| e.error)?;
-    let (plans, mut budget) = job::plan(scene, &meshes).map_err(|e| e.error)?;
+    let s = job::subdivide_scene(scene, &Progress::hidden()).map_err(|e| e.error)?;
     let (mut positions, mut triangles) = (Vec::new(), Vec::new());
-    for (i, (mesh, plan)) in meshes.iter().zip(&plans).enumerate() {
-        let (t, _) = job::subdivide(
-            scene,
-            i,
-            mesh,
-            plan,
-            &camera,
-            &mut budget,
-            &mut times,
-            &Progress::hidden(),
-        );
-        append(&mut positions, &mut triangles, &t);
+    for t in &s.tessellations {
+        append(&mut positions, &mut triangles, t);
     }
     Ok(Case {
         name: name.to_string(),
         positions,
         triangles,
-        camera,
+        camera: s.camera,
     })
 }
 
