@@ -155,7 +155,7 @@ impl Budget {
 
 /// Step 2: the plans, checked against the memory budget before anything is subdivided:
 /// the film, then every object's uniform render, count against one budget; adaptive objects
-/// share what is left (see [`subdivide`]).
+/// share what is left (see [`subdivide_scene`]).
 ///
 /// # Errors
 ///
@@ -201,7 +201,7 @@ pub fn plan(scene: &Scene, meshes: &[HalfEdgeMesh]) -> Result<(Vec<Plan>, Budget
 /// refines within what is left of `budget` (and within `subdivision.max_triangles`), and
 /// counts its triangles against it.
 #[allow(clippy::too_many_arguments)]
-pub fn subdivide(
+fn subdivide(
     scene: &Scene,
     index: usize,
     mesh: &HalfEdgeMesh,

@@ -72,7 +72,7 @@ pub fn patch_volume(h: &Hierarchy, tri: &Tri, patch: &mut Patch) -> Option<Bound
                 scratch,
             } = patch;
             for j in 0..3 {
-                let edge = PatchEdge { h, tri, fans, j };
+                let edge = PatchEdge::new(h, tri, fans, j);
                 pts.push(stencil::butterfly_edge_point(&edge, masks));
             }
             // δ* = 2 × the largest detail of the 1-ring's edges; the later details sum to at
@@ -112,12 +112,7 @@ pub(crate) fn ring_detail(
                 if !scratch[j].gather(h, ft, j) || !scratch[k].gather(h, ft, k) {
                     return None;
                 }
-                let edge = PatchEdge {
-                    h,
-                    tri: ring_tri,
-                    fans: scratch,
-                    j,
-                };
+                let edge = PatchEdge::new(h, ring_tri, scratch, j);
                 let e: DVec3 = stencil::butterfly_edge_point(&edge, masks);
                 detail = detail.max((e - 0.5 * (h.pos(a) + h.pos(b))).length());
             }

@@ -167,14 +167,33 @@ impl EdgeNeighbours<DVec3> for FanEdge<'_> {
 /// Edge `j` of a triangle whose corner fans `patch` holds, with both ends' rings.
 #[derive(Clone, Copy, Debug)]
 pub struct PatchEdge<'a> {
-    /// The hierarchy.
-    pub h: &'a Hierarchy,
-    /// The triangle.
-    pub tri: &'a Tri,
-    /// Its corner fans.
-    pub fans: &'a [Fan; 3],
+    h: &'a Hierarchy,
+    tri: &'a Tri,
+    fans: &'a [Fan; 3],
     /// The edge, from corner `j` to corner `j + 1`.
-    pub j: usize,
+    j: usize,
+    /// The ring position of `b` in `a`'s fan and of `a` in `b`'s.
+    ja: usize,
+    jb: usize,
+}
+
+impl<'a> PatchEdge<'a> {
+    /// Edge `j` of `tri`, whose corner fans are `fans`.
+    ///
+    /// # Panics
+    ///
+    /// If the fans are not those of the triangle's corners (a bug).
+    pub fn new(h: &'a Hierarchy, tri: &'a Tri, fans: &'a [Fan; 3], j: usize) -> Self {
+        let (a, b) = (tri.v[j], tri.v[(j + 1) % 3]);
+        Self {
+            h,
+            tri,
+            fans,
+            j,
+            ja: fans[j].position_of(b).expect("b is in a's ring"),
+            jb: fans[(j + 1) % 3].position_of(a).expect("a is in b's ring"),
+        }
+    }
 }
 
 impl PatchEdge<'_> {
@@ -183,18 +202,6 @@ impl PatchEdge<'_> {
     }
     fn fan_b(&self) -> &Fan {
         &self.fans[(self.j + 1) % 3]
-    }
-    /// The ring position of `b` in `a`'s fan and of `a` in `b`'s.
-    ///
-    /// # Panics
-    ///
-    /// If the fans are not those of the triangle's corners (a bug).
-    fn positions(&self) -> (usize, usize) {
-        let (a, b) = (self.tri.v[self.j], self.tri.v[(self.j + 1) % 3]);
-        (
-            self.fan_a().position_of(b).expect("b is in a's ring"),
-            self.fan_b().position_of(a).expect("a is in b's ring"),
-        )
     }
     fn rotated(&self, fan: &Fan, start: usize) -> impl Iterator<Item = DVec3> {
         fan.ring[start..]
@@ -218,7 +225,7 @@ impl EdgeNeighbours<DVec3> for PatchEdge<'_> {
         if self.tri.is_boundary(self.j) {
             return None;
         }
-        let (ja, _) = self.positions();
+        let ja = self.ja;
         let fa = self.fan_a();
         let n = fa.ring.len();
         Some((
@@ -237,12 +244,10 @@ impl EdgeRings<DVec3> for PatchEdge<'_> {
         )
     }
     fn a_ring(&self) -> impl Iterator<Item = DVec3> {
-        let (ja, _) = self.positions();
-        self.rotated(self.fan_a(), ja)
+        self.rotated(self.fan_a(), self.ja)
     }
     fn b_ring(&self) -> impl Iterator<Item = DVec3> {
-        let (_, jb) = self.positions();
-        self.rotated(self.fan_b(), jb)
+        self.rotated(self.fan_b(), self.jb)
     }
     fn outer(&self) -> (Option<DVec3>, Option<DVec3>) {
         let (a, b) = (self.tri.v[self.j], self.tri.v[(self.j + 1) % 3]);

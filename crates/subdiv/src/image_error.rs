@@ -130,12 +130,7 @@ pub(crate) fn geometric_bound(
             } = patch;
             for j in 0..3 {
                 g = g.max(dist(h.pos(at.v[j])));
-                let edge = PatchEdge {
-                    h,
-                    tri: at,
-                    fans,
-                    j,
-                };
+                let edge = PatchEdge::new(h, at, fans, j);
                 g = g.max(dist(stencil::butterfly_edge_point(&edge, masks)));
             }
             Some(g + 2.0 * ring_detail(h, fans, masks, ring_fans)?)
@@ -158,15 +153,7 @@ pub(crate) fn normal_spread(h: &Hierarchy, t: &Tri, at: &Tri, patch: &mut Patch)
             let Patch { fans, masks, .. } = patch;
             let c = at.v.map(|lv| h.pos(lv));
             let e: [DVec3; 3] = std::array::from_fn(|j| {
-                stencil::butterfly_edge_point(
-                    &PatchEdge {
-                        h,
-                        tri: at,
-                        fans,
-                        j,
-                    },
-                    masks,
-                )
+                stencil::butterfly_edge_point(&PatchEdge::new(h, at, fans, j), masks)
             });
             let [ab, bc, ca] = e;
             [[c[0], ab, ca], [ab, c[1], bc], [ca, bc, c[2]], [ab, bc, ca]]

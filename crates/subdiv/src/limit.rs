@@ -21,10 +21,7 @@ pub fn vertex_limit(h: &Hierarchy, fan: &Fan, scratch: &mut Vec<DVec3>) -> (DVec
     let n = FanVertex { h, fan };
     match h.scheme {
         Scheme::Butterfly => (h.pos(fan.center), DVec3::ZERO),
-        Scheme::Loop => (
-            stencil::loop_limit_position(&n, scratch),
-            stencil::loop_limit_normal(&n, scratch),
-        ),
+        Scheme::Loop => stencil::loop_limit(&n, scratch),
     }
 }
 
@@ -79,10 +76,7 @@ pub fn edge_point_limit(
             h.sharp_boundary_corners,
         ),
     };
-    (
-        stencil::loop_limit_position(&n, scratch),
-        stencil::loop_limit_normal(&n, scratch),
-    )
+    stencil::loop_limit(&n, scratch)
 }
 
 /// Loop limit values (positions or any attribute) of every vertex of `level`.

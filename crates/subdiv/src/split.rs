@@ -123,7 +123,7 @@ impl Splitter {
             return m;
         }
         let Patch { fans, masks, .. } = &mut self.patch;
-        let pos = stencil::edge_point(h.scheme, &PatchEdge { h, tri, fans, j }, masks);
+        let pos = stencil::edge_point(h.scheme, &PatchEdge::new(h, tri, fans, j), masks);
         let (limit, normal) = edge_point_limit(h, tri, fans, j, pos, &mut self.scratch);
         let vertex = h.vertices.len() as u32;
         h.vertices.push(Vertex {

@@ -172,6 +172,21 @@ pub fn loop_limit_normal(n: &impl VertexNeighbours<DVec3>, scratch: &mut Vec<DVe
     loop_limit_normal_of_ring(n.centre(), scratch, &described(n, scratch.len()))
 }
 
+/// Loop's limit position and unit limit normal of the vertex `n`, its ring gathered once
+/// into `scratch` (the same values as [`loop_limit_position`] and [`loop_limit_normal`]).
+pub fn loop_limit(n: &impl VertexNeighbours<DVec3>, scratch: &mut Vec<DVec3>) -> (DVec3, DVec3) {
+    scratch.clear();
+    scratch.extend(n.ring());
+    let centre = n.centre();
+    let nb = described(n, scratch.len());
+    let position = if scratch.is_empty() {
+        centre
+    } else {
+        loop_scheme::limit_position(&nb).apply(centre, scratch)
+    };
+    (position, loop_limit_normal_of_ring(centre, scratch, &nb))
+}
+
 fn apply_tangents(t: &TangentMasks, center: DVec3, ring: &[DVec3]) -> DVec3 {
     let first: DVec3 = t.first.apply(center, ring);
     let second: DVec3 = t.second.apply(center, ring);
