@@ -264,7 +264,11 @@ fn subdivide(
             (tess, stats)
         }
         Plan::Adaptive { scheme } => {
-            let mut options = scene.config.subdivision.adaptive_options(&scene.lights());
+            let mirrors = scene.config.objects.iter().any(|o| o.material.mirror > 0.0);
+            let mut options = scene
+                .config
+                .subdivision
+                .adaptive_options(&scene.lights(), mirrors);
             let affordable = adaptive_leaves_within(budget.left());
             let by_budget = affordable < options.max_triangles;
             options.max_triangles = options.max_triangles.min(affordable);

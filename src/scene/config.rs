@@ -111,15 +111,19 @@ pub struct SubdivisionConfig {
     /// Tag edges sharper than this dihedral angle (degrees) as creases; none when absent.
     #[serde(default)]
     pub crease_angle_deg: Option<Spanned<f64>>,
-    /// Skip refining patches of closed meshes facing away from the eye.
-    #[serde(default = "SubdivisionConfig::default_cull")]
-    pub cull_back_facing: bool,
+    /// Skip refining patches of closed meshes facing away from the eye; when absent, on
+    /// with the error criterion and off with the paper's.
+    #[serde(default)]
+    pub cull_back_facing: Option<bool>,
     /// What adaptive refinement splits by: `paper` (angular size) or `error` (image error).
     #[serde(default)]
     pub criterion: CriterionKind,
     /// The error criterion's geometric tolerance in pixels.
     #[serde(default = "SubdivisionConfig::default_error_tolerance")]
     pub error_tolerance: Spanned<f64>,
+    /// The error criterion's geometric tolerance in pixels on silhouettes.
+    #[serde(default = "SubdivisionConfig::default_silhouette_tolerance")]
+    pub silhouette_tolerance: Spanned<f64>,
     /// The error criterion's largest angle between a leaf's corner normals, in degrees.
     #[serde(default = "SubdivisionConfig::default_normal_tolerance")]
     pub normal_tolerance_deg: Spanned<f64>,
@@ -148,24 +152,33 @@ impl SubdivisionConfig {
     fn default_max_triangles() -> usize {
         AdaptiveOptions::default().max_triangles
     }
-    fn default_cull() -> bool {
-        AdaptiveOptions::default().cull_back_facing
-    }
     fn default_error_tolerance() -> Spanned<f64> {
         unwritten(ErrorCriterion::default().geometry_pixels)
+    }
+    fn default_silhouette_tolerance() -> Spanned<f64> {
+        unwritten(ErrorCriterion::default().silhouette_pixels)
     }
     fn default_normal_tolerance() -> Spanned<f64> {
         unwritten(ErrorCriterion::default().normal_degrees)
     }
 
+    /// Whether back-facing patches are culled: as written, or else with the error
+    /// criterion in a scene without mirrors (the criterion refines what casts a shadow's
+    /// edge there; a mirror could show the back; the paper's predicate stays the paper's).
+    pub fn cull_back_facing(&self, mirrors: bool) -> bool {
+        self.cull_back_facing
+            .unwrap_or(self.criterion == CriterionKind::Error && !mirrors)
+    }
+
     /// The adaptive refiner's options this section asks for; the error criterion refines
-    /// the terminators of `lights`.
-    pub fn adaptive_options(&self, lights: &[Light]) -> AdaptiveOptions {
+    /// the terminators of `lights`; `mirrors` says whether the scene has a mirror material.
+    pub fn adaptive_options(&self, lights: &[Light], mirrors: bool) -> AdaptiveOptions {
         let criterion = match self.criterion {
             CriterionKind::Paper => Criterion::Paper,
             CriterionKind::Error => Criterion::Error(ErrorCriterion {
                 geometry_pixels: *self.error_tolerance.get_ref(),
                 normal_degrees: *self.normal_tolerance_deg.get_ref(),
+                silhouette_pixels: *self.silhouette_tolerance.get_ref(),
                 lights: lights
                     .iter()
                     .map(|l| match *l {
@@ -181,7 +194,7 @@ impl SubdivisionConfig {
         AdaptiveOptions {
             max_level: self.max_level,
             max_triangles: self.max_triangles,
-            cull_back_facing: self.cull_back_facing,
+            cull_back_facing: self.cull_back_facing(mirrors),
             criterion,
         }
     }
@@ -197,9 +210,10 @@ impl Default for SubdivisionConfig {
             max_level: Self::default_max_level(),
             max_triangles: Self::default_max_triangles(),
             crease_angle_deg: None,
-            cull_back_facing: Self::default_cull(),
+            cull_back_facing: None,
             criterion: CriterionKind::default(),
             error_tolerance: Self::default_error_tolerance(),
+            silhouette_tolerance: Self::default_silhouette_tolerance(),
             normal_tolerance_deg: Self::default_normal_tolerance(),
         }
     }

@@ -169,6 +169,7 @@ impl Scene {
         }
         for (key, v) in [
             ("error_tolerance", &s.error_tolerance),
+            ("silhouette_tolerance", &s.silhouette_tolerance),
             ("normal_tolerance_deg", &s.normal_tolerance_deg),
         ] {
             if !(*v.get_ref() > 0.0 && v.get_ref().is_finite()) {

@@ -111,10 +111,11 @@ impl Named for Mode {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum CriterionKind {
     /// The paper's: a leaf looks larger than `pixel_tolerance` pixels.
-    #[default]
     Paper,
-    /// The image would be wrong by more than `error_tolerance` pixels, or its normals or a
-    /// light's terminator need it.
+    /// The default: the image would be wrong by more than `error_tolerance` pixels
+    /// (`silhouette_tolerance` on silhouettes), or its normals or a light's terminator need
+    /// it.
+    #[default]
     Error,
 }
 

@@ -29,6 +29,7 @@
 //! ```
 
 mod bench;
+mod fair;
 mod heap_peak;
 mod image_diff;
 mod peer;

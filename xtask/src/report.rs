@@ -205,6 +205,7 @@ fn markdown(r: &SuiteResults, plots: &[(&str, &str, Vec<u8>)]) -> String {
             diff_cells(s.uniform.difference.as_ref())
         );
     }
+    fair_table(&mut m, r);
     let _ = writeln!(m, "\n## Images\n");
     for s in &r.scenes {
         let _ = write!(
@@ -381,4 +382,48 @@ pub fn write(r: &SuiteResults, out: &Path) -> anyhow::Result<()> {
             .with_context(|| format!("{}: cannot write", out.join(file).display()))?;
     }
     Ok(())
+}
+
+/// The fair comparison's table: the cheapest uniform level as close to the converged image
+/// as the adaptive image, and the adaptive render's cost over it.
+fn fair_table(m: &mut String, r: &SuiteResults) {
+    let _ = writeln!(m, "\n## Does adaptive pay? (the fair comparison)\n");
+    let _ = writeln!(
+        m,
+        "Each image against the scene's converged image; the cheapest uniform level with no more pixels off by over 1/255 than the adaptive image; the adaptive render's triangles, time to image and peak heap over that level's (below 1: adaptive pays).\n"
+    );
+    let _ = writeln!(
+        m,
+        "| scene | converged image | adaptive px > 1/255 | cheapest uniform level as close | its px > 1/255 | triangles ratio | time ratio | heap ratio |"
+    );
+    let _ = writeln!(m, "|---|---|---:|---|---:|---:|---:|---:|");
+    for s in &r.scenes {
+        let Some(f) = &s.fair else {
+            let _ = writeln!(
+                m,
+                "| {} | – | – | {} | – | – | – | – |",
+                s.name, s.uniform.why
+            );
+            continue;
+        };
+        let last = f.trials.last();
+        let level = match (f.level, last) {
+            (Some(l), _) => l.to_string(),
+            (None, Some(t)) => format!("none fits the budget (closest: level {})", t.level),
+            (None, None) => "none".into(),
+        };
+        let ratio = |x: Option<f64>| x.map_or("–".to_string(), |x| format!("{x:.2}"));
+        let _ = writeln!(
+            m,
+            "| {} | {} | {} | {} | {} | {} | {} | {} |",
+            s.name,
+            f.converged,
+            f.adaptive.pixels_over,
+            level,
+            last.map_or("–".into(), |t| t.difference.pixels_over.to_string()),
+            ratio(f.ratios.map(|r| r.triangles)),
+            ratio(f.ratios.map(|r| r.time)),
+            ratio(f.ratios.map(|r| r.heap)),
+        );
+    }
 }

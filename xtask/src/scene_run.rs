@@ -1,5 +1,6 @@
 //! One scene of a suite: the adaptive render and its level image, the uniform render it is
-//! compared with, and the comparison with the stored reference image.
+//! compared with (and the fair comparison, `crate::fair`), and the comparison with the
+//! stored reference image.
 
 use std::path::Path;
 
@@ -11,6 +12,7 @@ use subtrace::scene::Scene;
 use subtrace::stats::{self, RenderStats};
 use subtrace_render::{Film, Layer};
 
+use crate::fair::{DeepestUniform, FairComparison, compare_fairly};
 use crate::image_diff::{Difference, Rgb8, compare, difference_image};
 use crate::suite::{Entry, Threshold};
 
@@ -84,6 +86,8 @@ pub struct SceneResult {
     pub adaptive_heap_peak_bytes: u64,
     /// The uniform comparison.
     pub uniform: UniformOutcome,
+    /// The fair comparison (with a uniform comparison).
+    pub fair: Option<FairComparison>,
     /// The reference check.
     pub reference: ReferenceOutcome,
     /// The images written.
@@ -105,12 +109,21 @@ pub fn render(scene: &Scene) -> anyhow::Result<(RenderStats, Film, u64)> {
     Ok((r.stats, r.film, mark.peak_above()))
 }
 
-fn rgb8(film: &Film, layer: Layer) -> Rgb8 {
+/// The 8-bit image of one of `film`'s layers.
+pub fn rgb8(film: &Film, layer: Layer) -> Rgb8 {
     Rgb8 {
         width: film.width,
         height: film.height,
         data: film.rgb8(layer),
     }
+}
+
+/// `scene` rendered by uniform subdivision to `level`.
+pub fn uniform_scene(scene: &Scene, level: u32) -> Scene {
+    let mut s = scene.clone();
+    s.config.subdivision.mode = subtrace::scene::Mode::Uniform;
+    s.config.subdivision.levels = toml::Spanned::new(0..0, level);
+    s
 }
 
 /// The uniform level to compare with: the deepest adaptive level, or the deepest whose
@@ -207,17 +220,30 @@ pub fn run_entry(
         heap_peak_bytes: None,
         difference: None,
     };
+    let mut fair = None;
     if let Some(l) = level {
-        let mut s = scene.clone();
-        s.config.subdivision.mode = subtrace::scene::Mode::Uniform;
-        s.config.subdivision.levels = toml::Spanned::new(0..0, l);
-        let (stats, ufilm, heap) =
-            render(&s).with_context(|| format!("{} (uniform)", entry.name))?;
+        let (stats, ufilm, heap) = render(&uniform_scene(&scene, l))
+            .with_context(|| format!("{} (uniform)", entry.name))?;
         uniform.heap_peak_bytes = Some(heap);
         let u = rgb8(&ufilm, Layer::Beauty);
+        drop(ufilm);
         uniform.difference = Some(compare(&beauty, &u)?);
         images.uniform = Some(write("uniform", &u)?);
         images.uniform_difference = Some(write("diff-uniform", &difference_image(&beauty, &u))?);
+        let deepest = DeepestUniform {
+            level: l,
+            image: &u,
+            stats: &stats,
+            heap,
+        };
+        fair = Some(compare_fairly(
+            entry,
+            &scene,
+            &beauty,
+            &adaptive,
+            adaptive_heap,
+            &deepest,
+        )?);
         uniform.stats = Some(stats);
     }
 
@@ -268,6 +294,7 @@ pub fn run_entry(
         adaptive,
         adaptive_heap_peak_bytes: adaptive_heap,
         uniform,
+        fair,
         reference,
         images,
     })

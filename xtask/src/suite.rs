@@ -71,6 +71,12 @@ pub struct SuiteScene {
     /// Skip the comparison with uniform subdivision (say why in a comment).
     #[serde(default)]
     pub skip_uniform: bool,
+    /// Overrides (after `set`) that render this scene's converged image, which the fair
+    /// comparison measures the adaptive and uniform images against, e.g. the paper's
+    /// criterion where uniform subdivision within the budget is not converged itself.
+    /// Default: the uniform comparison image (the deepest level that fits).
+    #[serde(default)]
+    pub converged: Vec<String>,
 }
 
 /// The resolution sweep: one scene rendered adaptively at several sizes, for the plot of
@@ -145,6 +151,9 @@ pub struct Entry {
     pub threshold: Threshold,
     /// Whether to skip the uniform comparison.
     pub skip_uniform: bool,
+    /// The overrides of the converged render (after `overrides`); empty: the uniform
+    /// comparison image.
+    pub converged: Vec<String>,
     /// Where the reference image lives: `NAME.ref.png` beside the scene.
     pub reference: PathBuf,
 }
@@ -275,6 +284,7 @@ impl Suite {
                     scene,
                     threshold: s.threshold.clone(),
                     skip_uniform: s.skip_uniform,
+                    converged: s.converged.clone(),
                     reference,
                 }
             })

@@ -249,6 +249,12 @@ impl<'a> View for &'a Camera {
             Projection::Orthographic { height } => height / f64::from(self.height),
         }
     }
+    fn sight(&self, p: DVec3) -> DVec3 {
+        match self.projection {
+            Projection::Pinhole { .. } => (p - self.eye).normalize_or_zero(),
+            Projection::Orthographic { .. } => self.forward,
+        }
+    }
     fn rays(&self) -> SampleRect<'a> {
         SampleRect {
             camera: self,

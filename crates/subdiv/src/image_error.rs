@@ -48,25 +48,34 @@ impl LightSource {
 /// The tolerances of the error criterion.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ErrorCriterion {
-    /// `G(t)` allowed, in pixels at the nearest point of the leaf's volume. Default 1.
+    /// `G(t)` allowed, in pixels at the nearest point of the leaf's volume, where the leaf
+    /// faces the eye (not on a silhouette). Default 0.5.
     pub geometry_pixels: f64,
-    /// The largest angle between two corner normals of a leaf larger than a pixel, in
-    /// degrees. Default 5.
+    /// The largest angle between two corner normals of a leaf larger than
+    /// `shading_pixels` that a light may reach, in degrees. Default 3.
     pub normal_degrees: f64,
+    /// Leaves up to this many pixels long are not held to `normal_degrees` (their
+    /// interpolated normals err over too few pixels to show). Default 4.
+    pub shading_pixels: f64,
     /// Lights whose terminators are refined. Default none.
     pub lights: Vec<LightSource>,
     /// Leaves straddling a terminator are split while larger than this many pixels.
     /// Default 1.
     pub terminator_pixels: f64,
+    /// `G(t)` allowed where the leaf may turn edge-on to the eye (on a silhouette), in
+    /// pixels. Default 0.1.
+    pub silhouette_pixels: f64,
 }
 
 impl Default for ErrorCriterion {
     fn default() -> Self {
         Self {
-            geometry_pixels: 1.0,
-            normal_degrees: 5.0,
+            geometry_pixels: 0.5,
+            normal_degrees: 3.0,
+            shading_pixels: 4.0,
             lights: Vec::new(),
             terminator_pixels: 1.0,
+            silhouette_pixels: 0.1,
         }
     }
 }
@@ -138,53 +147,89 @@ pub(crate) fn geometric_bound(
     }
 }
 
-/// The largest angle between two of the leaf's corner normals (Loop's limit normals; for
-/// the butterfly, whose normals the tessellation makes, the normals of the four level-`k+1`
-/// sub-triangles of `at`, whose fans `patch` holds: the leaf or an ancestor), in radians.
-/// `None` when a normal is missing.
-pub(crate) fn normal_spread(h: &Hierarchy, t: &Tri, at: &Tri, patch: &mut Patch) -> Option<f64> {
-    let normals: Vec<DVec3> = match h.scheme {
-        Scheme::Loop => {
-            t.v.iter()
-                .map(|&lv| h.identity(lv).normal.try_normalize())
-                .collect::<Option<_>>()?
-        }
-        Scheme::Butterfly => {
-            let Patch { fans, masks, .. } = patch;
-            let c = at.v.map(|lv| h.pos(lv));
-            let e: [DVec3; 3] = std::array::from_fn(|j| {
-                stencil::butterfly_edge_point(&PatchEdge::new(h, at, fans, j), masks)
-            });
-            let [ab, bc, ca] = e;
-            [[c[0], ab, ca], [ab, c[1], bc], [ca, bc, c[2]], [ab, bc, ca]]
-                .iter()
-                .map(|[a, b, d]| (*b - *a).cross(*d - *a).try_normalize())
-                .collect::<Option<_>>()?
-        }
-    };
-    let mut spread: f64 = 0.0;
-    for i in 0..normals.len() {
-        for j in i + 1..normals.len() {
-            spread = spread.max(normals[i].angle_between(normals[j]));
-        }
-    }
-    Some(spread)
+/// The normals a leaf shows: Loop's limit normals at its corners (for the butterfly, whose
+/// normals the tessellation makes, the normals of the four level-`k+1` sub-triangles of
+/// `at`, whose fans the patch holds), with the normal of its flat triangle, which decides
+/// the shading's geometric tests.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct NormalCone {
+    normals: [DVec3; 5],
+    len: usize,
+    /// The largest angle between two of the smooth normals (not the flat one), in radians.
+    pub(crate) spread: f64,
 }
 
-/// Whether the leaf's corner normals straddle `n·l = 0` for `light` (Loop's limit normals;
-/// the butterfly's sub-triangle normals are not tracked, so its leaves never straddle).
-pub(crate) fn straddles_terminator(h: &Hierarchy, t: &Tri, light: &LightSource) -> bool {
-    if h.scheme == Scheme::Butterfly {
-        return false;
+impl NormalCone {
+    /// The cone of leaf `t`; `None` when a normal is missing or degenerate.
+    pub(crate) fn of(h: &Hierarchy, t: &Tri, at: &Tri, patch: &mut Patch) -> Option<Self> {
+        let mut normals = [DVec3::ZERO; 5];
+        let smooth = match h.scheme {
+            Scheme::Loop => {
+                for (n, &lv) in normals.iter_mut().zip(&t.v) {
+                    *n = h.identity(lv).normal.try_normalize()?;
+                }
+                3
+            }
+            Scheme::Butterfly => {
+                let Patch { fans, masks, .. } = patch;
+                let c = at.v.map(|lv| h.pos(lv));
+                let e: [DVec3; 3] = std::array::from_fn(|j| {
+                    stencil::butterfly_edge_point(&PatchEdge::new(h, at, fans, j), masks)
+                });
+                let [ab, bc, ca] = e;
+                let subs = [[c[0], ab, ca], [ab, c[1], bc], [ca, bc, c[2]], [ab, bc, ca]];
+                for (n, [a, b, d]) in normals.iter_mut().zip(subs) {
+                    *n = (b - a).cross(d - a).try_normalize()?;
+                }
+                4
+            }
+        };
+        let mut spread: f64 = 0.0;
+        for i in 0..smooth {
+            for j in i + 1..smooth {
+                spread = spread.max(normals[i].angle_between(normals[j]));
+            }
+        }
+        let (_, flat) = flat(h, t);
+        let flat = flat?;
+        normals[smooth] = flat;
+        Some(Self {
+            normals,
+            len: smooth + 1,
+            spread,
+        })
     }
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for &lv in &t.v {
-        let v = h.identity(lv);
-        let d = v.normal.dot(light.towards(v.limit));
-        lo = lo.min(d);
-        hi = hi.max(d);
+
+    /// Whether the leaf may turn edge-on to `dirs` (one direction per corner, e.g. the
+    /// lines of sight or the directions to a light): `n·d` takes both signs over the
+    /// normals and directions, widened by a quarter of the spread for the normals between
+    /// the corners.
+    /// Whether some normal may face `dirs` (one direction per corner): `n·d` above minus
+    /// the margin of [`NormalCone::edge_on`] for some normal and direction.
+    pub(crate) fn faces(&self, dirs: [DVec3; 3]) -> bool {
+        let margin = self.margin();
+        self.normals[..self.len]
+            .iter()
+            .any(|n| dirs.iter().any(|d| n.dot(*d) > -margin))
     }
-    lo < 0.0 && hi > 0.0
+
+    /// A quarter of the spread, for the normals between the corners.
+    fn margin(&self) -> f64 {
+        (self.spread * 0.25).sin()
+    }
+
+    pub(crate) fn edge_on(&self, dirs: [DVec3; 3]) -> bool {
+        let margin = self.margin();
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for n in &self.normals[..self.len] {
+            for d in &dirs {
+                let x = n.dot(*d);
+                lo = lo.min(x);
+                hi = hi.max(x);
+            }
+        }
+        lo < margin && hi > -margin
+    }
 }
 
 /// The longest edge of the leaf's flat triangle, in world units.

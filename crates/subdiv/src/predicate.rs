@@ -18,8 +18,9 @@ use crate::bounds::{BoundingVolume, patch_volume};
 use crate::fan::Patch;
 use crate::hierarchy::{Hierarchy, NONE, Tri};
 use crate::image_error::{
-    Criterion, ErrorCriterion, geometric_bound, longest_edge, normal_spread, straddles_terminator,
+    Criterion, ErrorCriterion, LightSource, NormalCone, geometric_bound, longest_edge,
 };
+use crate::scheme::Scheme;
 use crate::view::{RaySet, View};
 
 /// `ε(t)`: the largest angle at the eye between the directions to two of `t`'s corners
@@ -99,31 +100,111 @@ pub fn geometric_error(h: &Hierarchy, t: u32) -> Option<f64> {
     )
 }
 
+/// Whether the error criterion holds leaf `t` to its silhouette tolerance for the eye at
+/// `eye` (pinhole): its normal cone ([`crate::image_error`], the corner normals and the
+/// flat triangle's, widened by a quarter of their spread) meets the lines of sight to its
+/// corners, or it has a crease or boundary edge. `None` when the cone cannot be made (a
+/// degenerate flat triangle or normal): the criterion then splits.
+///
+/// # Panics
+///
+/// If `t` is not a triangle of `h`.
+pub fn may_be_on_silhouette(h: &Hierarchy, t: u32, eye: DVec3) -> Option<bool> {
+    let mut patch = Patch::default();
+    let (_, at) = volume_and_source(h, t, &mut patch);
+    let tri = &h.tris[t as usize];
+    let cone = NormalCone::of(h, tri, &h.tris[at as usize], &mut patch)?;
+    let sharp = (0..3).any(|j| tri.is_crease(j) || tri.is_boundary(j));
+    let sight = tri
+        .v
+        .map(|lv| (h.identity(lv).limit - eye).normalize_or_zero());
+    Some(sharp || cone.edge_on(sight))
+}
+
 /// Whether leaf `t` shows an error above `c`'s tolerances, one pixel being `pixel` world
 /// units at its volume's nearest point; `at` is the triangle whose fans `patch` holds
-/// (`crate::image_error`).
-pub(crate) fn shows_error(
+/// (`crate::image_error`, `docs/algorithm.md`, "The error criterion"):
+///
+/// - `G(t)` above `silhouette_pixels` where the leaf may turn edge-on to the frame's rays
+///   or has a crease or boundary edge, above `geometry_pixels` elsewhere;
+/// - for a leaf with a corner on a crease, a size above `terminator_pixels`;
+/// - for a leaf larger than `shading_pixels` that a light may reach (any leaf, when no
+///   lights are given), a normal spread above `normal_degrees`;
+/// - for a leaf that may turn edge-on to a light, a size above `terminator_pixels` or `G(t)`
+///   above `silhouette_pixels`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn shows_error<V: View>(
     h: &Hierarchy,
     t: &Tri,
     at: &Tri,
     patch: &mut Patch,
     c: &ErrorCriterion,
+    view: &V,
     pixel: f64,
     scratch: &mut Vec<DVec3>,
 ) -> bool {
     let Some(g) = geometric_bound(h, t, at, patch, scratch) else {
         return true;
     };
-    if g > c.geometry_pixels * pixel {
+    let Some(cone) = NormalCone::of(h, t, at, patch) else {
+        return true;
+    };
+    let corners = t.v.map(|lv| h.identity(lv).limit);
+    // A crease or a boundary can be a silhouette whatever the normals beside it say.
+    let sharp = (0..3).any(|j| t.is_crease(j) || t.is_boundary(j));
+    let tolerance = if sharp || cone.edge_on(corners.map(|p| view.sight(p))) {
+        c.silhouette_pixels
+    } else {
+        c.geometry_pixels
+    };
+    if g > tolerance * pixel {
         return true;
     }
     let size = longest_edge(h, t);
-    if size > pixel
-        && normal_spread(h, t, at, patch).is_none_or(|a| a > c.normal_degrees.to_radians())
-    {
+    // A crease vertex has one normal in the tessellation, which the triangles of both sides
+    // interpolate: the band it shades wrongly is one leaf wide. (The fans are the leaf's
+    // corners', or an ancestor's, which then stands in for them.)
+    let crease_corner = patch.fans.iter().any(|f| {
+        let open = |j: usize| f.boundary && (j == 0 || j + 1 == f.ring.len());
+        f.crease.iter().enumerate().any(|(j, &c)| c && !open(j))
+    });
+    if crease_corner && size > c.terminator_pixels * pixel {
         return true;
     }
-    size > c.terminator_pixels * pixel && c.lights.iter().any(|l| straddles_terminator(h, t, l))
+    let towards = |l: &LightSource| corners.map(|p| l.towards(p));
+    let lit = c.lights.is_empty() || c.lights.iter().any(|l| cone.faces(towards(l)));
+    // The spread allowed grows as the leaf shrinks below `shading_pixels`: an interpolated
+    // normal errs over fewer pixels. Not for the butterfly, whose normals the tessellation
+    // averages from its flat triangles (they err by about the spread at every corner).
+    let growth = match h.scheme {
+        Scheme::Loop => (c.shading_pixels * pixel / size).max(1.0),
+        Scheme::Butterfly => BUTTERFLY_SPREAD,
+    };
+    let allowed = c.normal_degrees.to_radians() * growth;
+    if lit && size > pixel && cone.spread > allowed {
+        return true;
+    }
+    // On a light's terminator the leaf draws the shading's edge and casts a shadow's edge.
+    (size > c.terminator_pixels * pixel || g > c.silhouette_pixels * pixel)
+        && c.lights.iter().any(|l| cone.edge_on(towards(l)))
+}
+
+/// The share of `normal_degrees` a butterfly leaf may spread: its normals are averaged from
+/// the flat triangles of the tessellation, so each errs by about the spread of its corner's
+/// triangles (measured on the knot at 1920×1080: 3° leaves 0.108 % of the pixels over 1/255
+/// from the paper criterion's image, 1° 0.0042 %; on the butterfly cube of `cube-blob`, 1°
+/// leaves 0.052 %, 0.5° 0.0051 %).
+const BUTTERFLY_SPREAD: f64 = 1.0 / 6.0;
+
+/// Whether leaf `t` may turn edge-on to one of `c`'s lights (and so casts a shadow's edge).
+fn on_terminator(h: &Hierarchy, t: &Tri, at: &Tri, patch: &mut Patch, c: &ErrorCriterion) -> bool {
+    let Some(cone) = NormalCone::of(h, t, at, patch) else {
+        return true;
+    };
+    let corners = t.v.map(|lv| h.identity(lv).limit);
+    c.lights
+        .iter()
+        .any(|l| cone.edge_on(corners.map(|p| l.towards(p))))
 }
 
 /// Whether the patch whose corner fans `patch` holds faces wholly away from `eye`: the cone
@@ -295,14 +376,27 @@ impl<R: RaySet> Predicate<R> {
                     let tri = &h.tris[t as usize];
                     let parent_rays = rays.of_parent(tri)?;
                     let (volume, at) = volume_and_source(h, t, patch);
-                    if cull && faces_away(h, patch, &volume, eye) {
-                        return None;
-                    }
-                    if let Criterion::Error(c) = criterion {
-                        let at = &h.tris[at as usize];
-                        let pixel = view.pixel_size(&volume);
-                        if !shows_error(h, tri, at, patch, c, pixel, scratch) {
-                            return None;
+                    let at = &h.tris[at as usize];
+                    let hidden = cull && faces_away(h, patch, &volume, eye);
+                    match criterion {
+                        Criterion::Paper if hidden => return None,
+                        Criterion::Paper => {}
+                        Criterion::Error(c) => {
+                            let pixel = view.pixel_size(&volume);
+                            // A leaf facing away from the eye is seen only through the
+                            // edge of the shadow it casts, if it lies on a light's
+                            // terminator: its distance from the limit surface, as on a
+                            // silhouette, is all that shows.
+                            let shows = if hidden {
+                                on_terminator(h, tri, at, patch, c)
+                                    && geometric_bound(h, tri, at, patch, scratch)
+                                        .is_none_or(|g| g > c.silhouette_pixels * pixel)
+                            } else {
+                                shows_error(h, tri, at, patch, c, view, pixel, scratch)
+                            };
+                            if !shows {
+                                return None;
+                            }
                         }
                     }
                     parent_rays.restrict(&volume).map(|sub| (t, sub))

@@ -31,6 +31,11 @@ pub trait View: Sync {
     fn pixel_size(&self, volume: &BoundingVolume) -> f64 {
         volume.distance_to(self.eye()) * self.angular_resolution()
     }
+    /// The unit direction of the frame's rays through the point `p` (from the eye by
+    /// default; an orthographic view's is its axis).
+    fn sight(&self, p: DVec3) -> DVec3 {
+        (p - self.eye()).normalize_or_zero()
+    }
     /// All rays of the frame.
     fn rays(&self) -> Self::Rays;
 }

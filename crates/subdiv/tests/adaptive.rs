@@ -584,3 +584,87 @@ fn with_no_pixel_size_the_error_criterion_is_uniform_subdivision() {
         assert_eq!(r.leaf_count(), mesh.num_faces() * 64);
     }
 }
+
+#[test]
+fn every_leaf_on_a_lights_terminator_is_as_close_as_a_silhouette_with_culling_or_without() {
+    use subtrace_subdiv::predicate::geometric_error;
+    use subtrace_subdiv::{Criterion, ErrorCriterion, LightSource};
+    // The leaves on a light's terminator draw the shading's edge and cast the edges of
+    // shadows, which the eye sees even where the leaf faces away: whether back faces are
+    // culled or not, each such leaf that some frame ray reaches ends within the silhouette
+    // tolerance of its limit patch. Terminator leaves are found independently, by the
+    // limit normals of uniform subdivision five levels below them.
+    let towards = DVec3::new(0.3, 1.0, -0.6).normalize();
+    let build = |s: fx::Soup| {
+        HalfEdgeMesh::build(&s.positions, &s.triangles, &BuildOptions::default())
+            .unwrap()
+            .0
+    };
+    for (name, cull, seed) in [
+        ("sphere", true, 3),
+        ("sphere", false, 3),
+        ("torus", true, 4),
+    ] {
+        let mesh = match name {
+            "sphere" => build(fx::perturbed(fx::icosphere(1), seed, 0.2)),
+            _ => build(fx::perturbed(fx::torus(8, 5), seed, 0.1)),
+        };
+        let view = random_view(&mesh, seed, 32);
+        // Terminator leaves larger than a pixel are split anyway; a coarser size rule leaves
+        // the distance rule to be checked.
+        let c = ErrorCriterion {
+            lights: vec![LightSource::Directional { towards }],
+            terminator_pixels: 8.0,
+            ..ErrorCriterion::default()
+        };
+        let max_level = 5;
+        let options = AdaptiveOptions {
+            max_level,
+            cull_back_facing: cull,
+            criterion: Criterion::Error(c.clone()),
+            ..AdaptiveOptions::default()
+        };
+        let mut r = AdaptiveRefiner::new(&mesh, Scheme::Loop, &Creases::none(), options);
+        r.refine(&&view);
+        let h = r.hierarchy();
+        let deep = max_level + 2;
+        let u = refine_uniform(&mesh, Scheme::Loop, usize::from(deep), &Creases::none());
+        let normals = subtrace_subdiv::limit::loop_limit_normals(u.finest());
+        let fine = &u.finest().mesh;
+        let (mut on_terminator, mut checked) = (0, 0);
+        for (t, tri) in h.leaves() {
+            if tri.level() >= max_level {
+                continue;
+            }
+            let volume = leaf_volume(h, t);
+            if (&view).rays().restrict(&volume).is_none() {
+                continue;
+            }
+            let span = 1u64 << (2 * (deep - tri.level()));
+            let f = h.canonical_index(t);
+            let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+            for g in f * span..(f + 1) * span {
+                for v in fine.face_vertices(subtrace_mesh::FaceId(g as u32)) {
+                    let d = normals[v.idx()].normalize_or_zero().dot(towards);
+                    lo = lo.min(d);
+                    hi = hi.max(d);
+                }
+            }
+            checked += 1;
+            if lo < -1e-6 && hi > 1e-6 {
+                on_terminator += 1;
+                let g = geometric_error(h, t).expect("a flat triangle");
+                let allowed = c.silhouette_pixels * (&view).pixel_size(&volume);
+                assert!(
+                    g <= allowed,
+                    "{name} (culling {cull}): leaf {t} (level {}) on the terminator with G = {g:e} > {allowed:e}",
+                    tri.level()
+                );
+            }
+        }
+        assert!(
+            on_terminator > 20,
+            "{name}: {on_terminator} of {checked} leaves on the terminator"
+        );
+    }
+}

@@ -398,3 +398,74 @@ fn the_geometric_error_bound_holds_on_shipped_meshes_and_mixed_levels() {
     }
     assert!(total > 100_000, "{total} checks");
 }
+
+/// The error criterion's silhouette test against uniform subdivision `deeper` levels below
+/// every leaf of `r` (Loop): where the limit normals of a leaf's descendants, seen from
+/// `eye`, take both signs against the lines of sight (the patch turns edge-on, so it draws
+/// a silhouette), the criterion holds the leaf to its silhouette tolerance. Returns the
+/// number of edge-on leaves checked and the number it missed.
+fn check_silhouettes(
+    mesh: &HalfEdgeMesh,
+    r: &AdaptiveRefiner,
+    eye: DVec3,
+    deeper: u8,
+) -> (usize, usize) {
+    let h = r.hierarchy();
+    let deepest = h.leaves().map(|(_, t)| t.level()).max().unwrap();
+    let u = refine_uniform(
+        mesh,
+        Scheme::Loop,
+        usize::from(deepest + deeper),
+        &Creases::none(),
+    );
+    let points = u.limit_positions();
+    let normals = subtrace_subdiv::limit::loop_limit_normals(u.finest());
+    let fine = &u.finest().mesh;
+    let (mut edge_on, mut missed) = (0, 0);
+    for (t, tri) in h.leaves() {
+        let Some(held) = predicate::may_be_on_silhouette(h, t, eye) else {
+            continue;
+        };
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for v in descendants(h, t, fine, deepest + deeper - tri.level()) {
+            let (Some(n), Some(d)) = (
+                normals[v.idx()].try_normalize(),
+                (points[v.idx()] - eye).try_normalize(),
+            ) else {
+                continue;
+            };
+            lo = lo.min(n.dot(d));
+            hi = hi.max(n.dot(d));
+        }
+        // Clearly both signs: the patch turns edge-on to the eye.
+        if lo < -1e-6 && hi > 1e-6 {
+            edge_on += 1;
+            if !held {
+                missed += 1;
+            }
+        }
+    }
+    (edge_on, missed)
+}
+
+proptest! {
+    #![proptest_config(proptest_config(12))]
+
+    #[test]
+    fn the_silhouette_test_finds_every_leaf_that_turns_edge_on(
+        soup in random_mesh(),
+        level in 0u8..3,
+        seed in any::<u64>(),
+    ) {
+        let mesh = build(&soup);
+        let mut r = AdaptiveRefiner::new(&mesh, Scheme::Loop, &Creases::none(), AdaptiveOptions {
+            max_level: level,
+            ..Default::default()
+        });
+        r.refine(&EverythingView { eye: DVec3::splat(1e3), epsilon: 0.0 });
+        let mut rng = fx::Rng::new(seed);
+        let eye = DVec3::new(rng.unit() - 0.5, rng.unit() - 0.5, rng.unit() - 0.5).normalize() * 4.0;
+        let (edge_on, missed) = check_silhouettes(&mesh, &r, eye, 5);
+        prop_assert!(missed == 0, "{missed} of {edge_on} edge-on leaves missed from {eye}");
+    }
+}
