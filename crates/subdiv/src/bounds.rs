@@ -33,10 +33,10 @@
 
 use glam::DVec3;
 
-use crate::fan::{Fan, Patch, PatchEdge};
+use crate::fan::{Patch, PatchEdge};
 use crate::hierarchy::{Hierarchy, Tri};
 use crate::scheme::Scheme;
-use crate::stencil::{self, ButterflyMasks};
+use crate::stencil;
 
 /// `B(t)` of a triangle `tri` of `h` whose corner fans `patch` holds (complete at its
 /// level), by the rule of its scheme (module docs). `None` when the butterfly's rule needs a
@@ -66,18 +66,10 @@ pub fn patch_volume(h: &Hierarchy, tri: &Tri, patch: &mut Patch) -> Option<Bound
         }
         Scheme::Butterfly => {
             let mut pts = corners.to_vec();
-            let Patch {
-                fans,
-                masks,
-                scratch,
-            } = patch;
-            for j in 0..3 {
-                let edge = PatchEdge::new(h, tri, fans, j);
-                pts.push(stencil::butterfly_edge_point(&edge, masks));
-            }
+            pts.extend(patch.butterfly_edge_points(h, tri));
             // δ* = 2 × the largest detail of the 1-ring's edges; the later details sum to at
             // most δ* ρ/(1 − ρ) with ρ = 1/2 (module docs).
-            let detail = ring_detail(h, fans, masks, scratch)?;
+            let detail = ring_detail(h, patch)?;
             Some(
                 BoundingVolume::of_points(pts)
                     .expect("six points")
@@ -88,31 +80,40 @@ pub fn patch_volume(h: &Hierarchy, tri: &Tri, patch: &mut Patch) -> Option<Bound
 }
 
 /// The largest butterfly detail (edge point minus edge midpoint) over every edge of the
-/// triangles of `fans` (a triangle's 1-ring), or `None` if the fans of an edge's ends do not
-/// exist at this level. `scratch` holds those fans.
-pub(crate) fn ring_detail(
-    h: &Hierarchy,
-    fans: &[Fan; 3],
-    masks: &mut ButterflyMasks,
-    scratch: &mut [Fan; 3],
-) -> Option<f64> {
-    let mut seen: Vec<(u32, u32)> = Vec::with_capacity(48);
+/// triangles of `patch`'s fans (a triangle's 1-ring), or `None` if the fans of an edge's
+/// ends do not exist at this level. Made once per gather of the patch; the patch's fan
+/// cache holds the ring's fans, each gathered once.
+pub(crate) fn ring_detail(h: &Hierarchy, patch: &mut Patch) -> Option<f64> {
+    if let Some(d) = patch.memo.detail {
+        return d;
+    }
+    let d = detail_of_ring(h, patch);
+    patch.memo.detail = Some(d);
+    d
+}
+
+fn detail_of_ring(h: &Hierarchy, patch: &mut Patch) -> Option<f64> {
+    let Patch {
+        fans,
+        masks,
+        scratch: cache,
+        ..
+    } = patch;
+    cache.clear();
     let mut detail: f64 = 0.0;
-    for fan in fans {
+    for fan in fans.iter() {
         for &(ft, _) in &fan.tris {
             let ring_tri = &h.tris[ft as usize];
             for j in 0..3 {
                 let (a, b) = (ring_tri.v[j], ring_tri.v[(j + 1) % 3]);
                 let key = (a.min(b), a.max(b));
-                if seen.contains(&key) {
+                if cache.seen.contains(&key) {
                     continue;
                 }
-                seen.push(key);
-                let k = (j + 1) % 3;
-                if !scratch[j].gather(h, ft, j) || !scratch[k].gather(h, ft, k) {
-                    return None;
-                }
-                let edge = PatchEdge::new(h, ring_tri, scratch, j);
+                cache.seen.push(key);
+                let ia = cache.gather(h, ft, j)?;
+                let ib = cache.gather(h, ft, (j + 1) % 3)?;
+                let edge = PatchEdge::between(h, ring_tri, j, cache.fan(ia), cache.fan(ib));
                 let e: DVec3 = stencil::butterfly_edge_point(&edge, masks);
                 detail = detail.max((e - 0.5 * (h.pos(a) + h.pos(b))).length());
             }

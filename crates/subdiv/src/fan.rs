@@ -96,13 +96,81 @@ pub struct Patch {
     /// Butterfly edge masks by kind of edge.
     pub masks: ButterflyMasks,
     /// Fans of other triangles (the butterfly volume reads its 1-ring's edges).
-    pub scratch: [Fan; 3],
+    pub scratch: FanCache,
+    /// What the butterfly's rules made of these fans (cleared by [`Patch::gather`]).
+    pub(crate) memo: PatchMemo,
+}
+
+/// Values the butterfly's volume, `G` and normal cone all read, made once per gather.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct PatchMemo {
+    /// The largest detail over the 1-ring's edges (`crate::bounds::ring_detail`); the inner
+    /// `None` when a fan of the 1-ring is missing.
+    pub(crate) detail: Option<Option<f64>>,
+    /// The level-`k + 1` edge points of the triangle's three edges.
+    pub(crate) edge_points: Option<[DVec3; 3]>,
 }
 
 impl Patch {
     /// Walks the three fans of `t`. `false` if one is incomplete.
     pub fn gather(&mut self, h: &Hierarchy, t: u32) -> bool {
+        self.memo = PatchMemo::default();
         (0..3).all(|c| self.fans[c].gather(h, t, c))
+    }
+
+    /// The butterfly edge points of `tri`'s edges, `tri` being the triangle whose fans this
+    /// patch holds (made once per gather).
+    pub(crate) fn butterfly_edge_points(&mut self, h: &Hierarchy, tri: &Tri) -> [DVec3; 3] {
+        if let Some(e) = self.memo.edge_points {
+            return e;
+        }
+        let (fans, masks) = (&self.fans, &mut self.masks);
+        let e = std::array::from_fn(|j| {
+            crate::stencil::butterfly_edge_point(&PatchEdge::new(h, tri, fans, j), masks)
+        });
+        self.memo.edge_points = Some(e);
+        e
+    }
+}
+
+/// Fans gathered once per centre, for reading a 1-ring's edges (each vertex of the ring is
+/// the end of several of them).
+#[derive(Clone, Debug, Default)]
+pub struct FanCache {
+    fans: Vec<Fan>,
+    centres: Vec<u32>,
+    /// Edges already read (level-vertex pairs, smaller first).
+    pub(crate) seen: Vec<(u32, u32)>,
+}
+
+impl FanCache {
+    /// Forgets every fan (keeping the buffers).
+    pub fn clear(&mut self) {
+        self.centres.clear();
+        self.seen.clear();
+    }
+
+    /// The index of the fan of corner `corner` of `t`, gathering it unless its centre's is
+    /// held; `None` if it is incomplete at `t`'s level.
+    pub fn gather(&mut self, h: &Hierarchy, t: u32, corner: usize) -> Option<usize> {
+        let centre = h.tris[t as usize].v[corner];
+        if let Some(i) = self.centres.iter().position(|&c| c == centre) {
+            return Some(i);
+        }
+        let i = self.centres.len();
+        if self.fans.len() == i {
+            self.fans.push(Fan::default());
+        }
+        if !self.fans[i].gather(h, t, corner) {
+            return None;
+        }
+        self.centres.push(centre);
+        Some(i)
+    }
+
+    /// Fan `i`.
+    pub fn fan(&self, i: usize) -> &Fan {
+        &self.fans[i]
     }
 }
 
@@ -169,7 +237,9 @@ impl EdgeNeighbours<DVec3> for FanEdge<'_> {
 pub struct PatchEdge<'a> {
     h: &'a Hierarchy,
     tri: &'a Tri,
-    fans: &'a [Fan; 3],
+    /// The fans of the edge's ends.
+    fa: &'a Fan,
+    fb: &'a Fan,
     /// The edge, from corner `j` to corner `j + 1`.
     j: usize,
     /// The ring position of `b` in `a`'s fan and of `a` in `b`'s.
@@ -184,24 +254,34 @@ impl<'a> PatchEdge<'a> {
     ///
     /// If the fans are not those of the triangle's corners (a bug).
     pub fn new(h: &'a Hierarchy, tri: &'a Tri, fans: &'a [Fan; 3], j: usize) -> Self {
+        Self::between(h, tri, j, &fans[j], &fans[(j + 1) % 3])
+    }
+
+    /// Edge `j` of `tri`, with `fa` and `fb` the fans of its ends (corners `j`, `j + 1`).
+    ///
+    /// # Panics
+    ///
+    /// If the fans are not those of the edge's ends (a bug).
+    pub fn between(h: &'a Hierarchy, tri: &'a Tri, j: usize, fa: &'a Fan, fb: &'a Fan) -> Self {
         let (a, b) = (tri.v[j], tri.v[(j + 1) % 3]);
         Self {
             h,
             tri,
-            fans,
+            fa,
+            fb,
             j,
-            ja: fans[j].position_of(b).expect("b is in a's ring"),
-            jb: fans[(j + 1) % 3].position_of(a).expect("a is in b's ring"),
+            ja: fa.position_of(b).expect("b is in a's ring"),
+            jb: fb.position_of(a).expect("a is in b's ring"),
         }
     }
 }
 
 impl PatchEdge<'_> {
     fn fan_a(&self) -> &Fan {
-        &self.fans[self.j]
+        self.fa
     }
     fn fan_b(&self) -> &Fan {
-        &self.fans[(self.j + 1) % 3]
+        self.fb
     }
     fn rotated(&self, fan: &Fan, start: usize) -> impl Iterator<Item = DVec3> {
         fan.ring[start..]

@@ -15,7 +15,7 @@
 use glam::DVec3;
 
 use crate::bounds::ring_detail;
-use crate::fan::{FanEdge, FanVertex, Patch, PatchEdge};
+use crate::fan::{FanEdge, FanVertex, Patch};
 use crate::hierarchy::{Hierarchy, Tri};
 use crate::scheme::Scheme;
 use crate::stencil;
@@ -132,17 +132,10 @@ pub(crate) fn geometric_bound(
             Some(g)
         }
         Scheme::Butterfly => {
-            let Patch {
-                fans,
-                masks,
-                scratch: ring_fans,
-            } = patch;
-            for j in 0..3 {
-                g = g.max(dist(h.pos(at.v[j])));
-                let edge = PatchEdge::new(h, at, fans, j);
-                g = g.max(dist(stencil::butterfly_edge_point(&edge, masks)));
+            for (j, e) in patch.butterfly_edge_points(h, at).into_iter().enumerate() {
+                g = g.max(dist(h.pos(at.v[j]))).max(dist(e));
             }
-            Some(g + 2.0 * ring_detail(h, fans, masks, ring_fans)?)
+            Some(g + 2.0 * ring_detail(h, patch)?)
         }
     }
 }
@@ -171,12 +164,8 @@ impl NormalCone {
                 3
             }
             Scheme::Butterfly => {
-                let Patch { fans, masks, .. } = patch;
                 let c = at.v.map(|lv| h.pos(lv));
-                let e: [DVec3; 3] = std::array::from_fn(|j| {
-                    stencil::butterfly_edge_point(&PatchEdge::new(h, at, fans, j), masks)
-                });
-                let [ab, bc, ca] = e;
+                let [ab, bc, ca] = patch.butterfly_edge_points(h, at);
                 let subs = [[c[0], ab, ca], [ab, c[1], bc], [ca, bc, c[2]], [ab, bc, ca]];
                 for (n, [a, b, d]) in normals.iter_mut().zip(subs) {
                     *n = (b - a).cross(d - a).try_normalize()?;
