@@ -1,16 +1,14 @@
-//! The error criterion of `P` (beyond the paper, `docs/algorithm.md`, "The error
-//! criterion"): a leaf is split while what the image would show of it is wrong by more than
-//! a tolerance, not while it merely looks larger than a pixel. Three bounds, each per leaf:
+//! The error criterion of `P` (beyond the paper, the scenes' default; `docs/algorithm.md`,
+//! "The error criterion"): a leaf is split while what the image would show of it is wrong by
+//! more than a tolerance, not while it merely looks larger than a pixel. The bounds it reads,
+//! each per leaf (the rules themselves are `shows_error` in `crate::predicate`):
 //!
-//! - **Geometry**: `G(t)`, a bound on the distance, along the flat triangle's normal, between
-//!   the leaf's limit patch and the flat triangle through its limit corners (what is
-//!   tessellated), in world units, compared with the size of a pixel at the nearest point of
-//!   the leaf's volume. Counting the whole normal distance makes it hold at silhouettes,
-//!   where the displacement along the normal is seen in full.
-//! - **Shading**: the spread of the limit normals at the corners (interpolated normals move
-//!   highlights when it is large), for leaves larger than a pixel.
-//! - **Lights**: leaves larger than `terminator_pixels` whose corner normals straddle
-//!   `n·l = 0` for a light, so shadow terminators do not show flat geometry.
+//! - **`G(t)`**, a bound on the distance, along the flat triangle's normal, between the
+//!   leaf's limit patch and the flat triangle through its limit corners (what is
+//!   tessellated), in world units (`geometric_bound`);
+//! - **the normal cone** (`NormalCone`): the smooth corner normals and the flat one, their
+//!   spread, and whether a set of directions (the lines of sight, or the directions to a
+//!   light) may turn the leaf edge-on — a silhouette, or a light's terminator.
 
 use glam::DVec3;
 
@@ -80,7 +78,9 @@ impl Default for ErrorCriterion {
     }
 }
 
-/// Which predicate `P` splits by.
+/// Which predicate `P` splits by. The library's default is the paper's, exactly; the error
+/// criterion needs the scene's lights to know its terminators, so the renderer's scenes,
+/// which have them, default to it (`subdivision.criterion`).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub enum Criterion {
     /// The paper's: split while `ε(t) > ε_d`, the leaf's angular size above the view's
