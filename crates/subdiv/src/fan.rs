@@ -99,6 +99,8 @@ pub struct Patch {
     pub scratch: FanCache,
     /// What the butterfly's rules made of these fans (cleared by [`Patch::gather`]).
     pub(crate) memo: PatchMemo,
+    /// Scratch: level-`k + 1` points around each corner (`crate::image_error`).
+    pub(crate) rings: [Vec<DVec3>; 3],
 }
 
 /// Values the butterfly's volume, `G` and normal cone all read, made once per gather.

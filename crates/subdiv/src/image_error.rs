@@ -15,7 +15,9 @@ use glam::DVec3;
 use crate::bounds::ring_detail;
 use crate::fan::{FanEdge, FanVertex, Patch};
 use crate::hierarchy::{Hierarchy, Tri};
+use crate::neighbourhood::{EdgeValues, RingValues};
 use crate::scheme::Scheme;
+use crate::scheme::VertexNeighbourhood;
 use crate::stencil;
 
 /// A light whose terminator the error criterion refines.
@@ -47,7 +49,7 @@ impl LightSource {
 #[derive(Clone, Debug, PartialEq)]
 pub struct ErrorCriterion {
     /// `G(t)` allowed, in pixels at the nearest point of the leaf's volume, where the leaf
-    /// faces the eye (not on a silhouette). Default 0.5.
+    /// faces the eye (not on a silhouette). Default 0.3.
     pub geometry_pixels: f64,
     /// The largest angle between two corner normals of a leaf larger than
     /// `shading_pixels` that a light may reach, in degrees. Default 3.
@@ -61,19 +63,19 @@ pub struct ErrorCriterion {
     /// Default 1.
     pub terminator_pixels: f64,
     /// `G(t)` allowed where the leaf may turn edge-on to the eye (on a silhouette), in
-    /// pixels. Default 0.1.
+    /// pixels. Default 0.07.
     pub silhouette_pixels: f64,
 }
 
 impl Default for ErrorCriterion {
     fn default() -> Self {
         Self {
-            geometry_pixels: 0.5,
+            geometry_pixels: 0.3,
             normal_degrees: 3.0,
             shading_pixels: 4.0,
             lights: Vec::new(),
             terminator_pixels: 1.0,
-            silhouette_pixels: 0.1,
+            silhouette_pixels: 0.07,
         }
     }
 }
@@ -102,19 +104,27 @@ fn flat(h: &Hierarchy, tri: &Tri) -> ([DVec3; 3], Option<DVec3>) {
 /// leaf itself or its nearest ancestor whose fans are complete). `None` when the bound
 /// cannot be made here (a degenerate flat triangle, or butterfly fans missing): split.
 ///
-/// Loop: the limit patch over `at` lies in the union of its four children's level-`k + 1`
-/// 1-ring hulls (Loop's weights are non-negative), and those 1-rings consist of the vertex
-/// points of `at`'s corners and the edge points of every edge at a corner, all made from the
-/// corner fans. The leaf's patch is part of `at`'s, so its distance to the leaf's flat plane
-/// is at most the largest distance of those points. Butterfly: the largest distance of the
-/// six level-`k + 1` points of `at` plus the volume's growth, twice its 1-ring's largest
-/// detail (`crate::bounds`).
+/// Loop: a triangle's limit patch lies in the convex hull of its 1-ring (Loop's weights are
+/// non-negative and every later point over the patch is made from that ring), so the patch
+/// over `at` lies in the union of its four children's level-`k + 1` 1-ring hulls, and in the
+/// union of its sixteen grandchildren's level-`k + 2` ones. The level-`k + 1` rings are the
+/// vertex points of `at`'s corners and the edge points of every edge at a corner; the
+/// level-`k + 2` rings are the vertex points of `at`'s six level-`k + 1` vertices and the
+/// edge points of every level-`k + 1` edge at one of them, all made from the corner fans
+/// (`two_levels_down`; smooth interior fans only). The leaf's patch is part of `at`'s, so
+/// its distance to the leaf's flat plane is at most the smaller of the two rings' largest
+/// distances. Butterfly: the largest distance of the six level-`k + 1` points of `at` plus
+/// the volume's growth, twice its 1-ring's largest detail (`crate::bounds`).
+///
+/// `enough`: a bound at most this large is returned without making the second set (the
+/// caller only compares it with a tolerance at least this large); 0 for the tightest.
 pub(crate) fn geometric_bound(
     h: &Hierarchy,
     tri: &Tri,
     at: &Tri,
     patch: &mut Patch,
     scratch: &mut Vec<DVec3>,
+    enough: f64,
 ) -> Option<f64> {
     let (p, n) = flat(h, tri);
     let n = n?;
@@ -122,13 +132,24 @@ pub(crate) fn geometric_bound(
     let mut g: f64 = 0.0;
     match h.scheme {
         Scheme::Loop => {
-            for fan in &patch.fans {
+            let mut corners = [DVec3::ZERO; 3];
+            let mut rings = std::mem::take(&mut patch.rings);
+            for (i, fan) in patch.fans.iter().enumerate() {
                 let v = FanVertex { h, fan };
-                g = g.max(dist(stencil::vertex_point(Scheme::Loop, &v, scratch)));
-                for j in 0..fan.ring.len() {
-                    g = g.max(dist(stencil::loop_edge_point(&FanEdge { h, fan, j })));
-                }
+                corners[i] = stencil::vertex_point(Scheme::Loop, &v, scratch);
+                g = g.max(dist(corners[i]));
+                rings[i].clear();
+                rings[i].extend(
+                    (0..fan.ring.len()).map(|j| stencil::loop_edge_point(&FanEdge { h, fan, j })),
+                );
+                g = rings[i].iter().fold(g, |g, &q| g.max(dist(q)));
             }
+            if g > enough
+                && let Some(g2) = two_levels_down(h, at, patch, &corners, &rings, scratch, &dist)
+            {
+                g = g.min(g2);
+            }
+            patch.rings = rings;
             Some(g)
         }
         Scheme::Butterfly => {
@@ -138,6 +159,81 @@ pub(crate) fn geometric_bound(
             Some(g + 2.0 * ring_detail(h, patch)?)
         }
     }
+}
+
+/// Loop: the largest `dist` over the level-`k + 2` 1-rings of `at`'s sixteen grandchildren
+/// (see [`geometric_bound`]), from `at`'s corner fans, the level-`k + 1` vertex points of
+/// its corners (`corners`) and the edge points of every edge at corner `i` in ring order
+/// (`rings[i]`). `None` unless every fan is interior and smooth (no crease edge), where
+/// every level-`k + 1` vertex but the corners has valence 6.
+fn two_levels_down(
+    h: &Hierarchy,
+    at: &Tri,
+    patch: &Patch,
+    corners: &[DVec3; 3],
+    rings: &[Vec<DVec3>; 3],
+    scratch: &mut Vec<DVec3>,
+    dist: &impl Fn(DVec3) -> f64,
+) -> Option<f64> {
+    let fans = &patch.fans;
+    if fans
+        .iter()
+        .any(|f| f.boundary || f.crease.iter().any(|&c| c))
+    {
+        return None;
+    }
+    let sharp = h.sharp_boundary_corners;
+    let mut g: f64 = 0.0;
+    // A level-`k + 1` vertex with its ring: its level-`k + 2` vertex point and the edge
+    // points of the edges to its ring.
+    let mut around = |centre: DVec3, ring: &[DVec3], description, g: &mut f64| {
+        let v = RingValues {
+            centre,
+            ring,
+            description,
+        };
+        *g = g.max(dist(stencil::vertex_point(Scheme::Loop, &v, scratch)));
+        let n = ring.len();
+        for q in 0..n {
+            let e = EdgeValues {
+                crease: false,
+                ends: (centre, ring[q]),
+                opposite: Some((ring[(q + 1) % n], ring[(q + n - 1) % n])),
+            };
+            *g = g.max(dist(stencil::loop_edge_point(&e)));
+        }
+    };
+    for i in 0..3 {
+        around(corners[i], &rings[i], fans[i].neighbourhood(sharp), &mut g);
+    }
+    for j in 0..3 {
+        // Edge a → b of `at`, c its third corner, d the vertex across it.
+        let (k, l) = ((j + 1) % 3, (j + 2) % 3);
+        let (a, b, c) = (at.v[j], at.v[k], at.v[l]);
+        let (fa, fb) = (&fans[j], &fans[k]);
+        let na = fa.ring.len();
+        let ja = fa.position_of(b)?;
+        let d = if fa.ring[(ja + 1) % na] == c {
+            fa.ring[(ja + na - 1) % na]
+        } else {
+            fa.ring[(ja + 1) % na]
+        };
+        let edge_at = |f: usize, lv: u32| Some(rings[f][fans[f].position_of(lv)?]);
+        let m_ab = rings[j][ja];
+        // m_ab's level-`k + 1` ring in cyclic order: b', m_bc, m_ca, a', m_ad, m_bd.
+        let ring = [
+            corners[k],
+            edge_at(k, c)?,
+            edge_at(j, c)?,
+            corners[j],
+            edge_at(j, d)?,
+            edge_at(k, d)?,
+        ];
+        debug_assert_eq!(fb.position_of(a).map(|q| rings[k][q]), Some(m_ab));
+        let description = VertexNeighbourhood::classify(6, false, &[], sharp);
+        around(m_ab, &ring, description, &mut g);
+    }
+    Some(g)
 }
 
 /// The normals a leaf shows: Loop's limit normals at its corners (for the butterfly, whose
@@ -173,12 +269,14 @@ impl NormalCone {
                 4
             }
         };
-        let mut spread: f64 = 0.0;
+        // The widest pair has the smallest cosine (one `acos`).
+        let mut cos_widest: f64 = 1.0;
         for i in 0..smooth {
             for j in i + 1..smooth {
-                spread = spread.max(normals[i].angle_between(normals[j]));
+                cos_widest = cos_widest.min(normals[i].dot(normals[j]));
             }
         }
+        let spread = cos_widest.clamp(-1.0, 1.0).acos();
         let (_, flat) = flat(h, t);
         let flat = flat?;
         normals[smooth] = flat;

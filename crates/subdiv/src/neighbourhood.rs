@@ -73,3 +73,26 @@ impl<A: Attribute> VertexNeighbours<A> for RingValues<'_, A> {
         self.ring.iter().copied()
     }
 }
+
+/// An edge whose values are at hand (the edges of a level computed locally, tests).
+#[derive(Clone, Copy, Debug)]
+pub struct EdgeValues<A> {
+    /// Whether the edge is a crease.
+    pub crease: bool,
+    /// The values at `a` and `b`.
+    pub ends: (A, A),
+    /// The values at `c` and `d`, `None` on a boundary edge.
+    pub opposite: Option<(A, A)>,
+}
+
+impl<A: Attribute> EdgeNeighbours<A> for EdgeValues<A> {
+    fn is_crease(&self) -> bool {
+        self.crease
+    }
+    fn ends(&self) -> (A, A) {
+        self.ends
+    }
+    fn opposite(&self) -> Option<(A, A)> {
+        self.opposite
+    }
+}

@@ -97,6 +97,7 @@ pub fn geometric_error(h: &Hierarchy, t: u32) -> Option<f64> {
         &h.tris[at as usize],
         &mut patch,
         &mut Vec::new(),
+        0.0,
     )
 }
 
@@ -143,9 +144,6 @@ pub(crate) fn shows_error<V: View>(
     pixel: f64,
     scratch: &mut Vec<DVec3>,
 ) -> bool {
-    let Some(g) = geometric_bound(h, t, at, patch, scratch) else {
-        return true;
-    };
     let Some(cone) = NormalCone::of(h, t, at, patch) else {
         return true;
     };
@@ -156,6 +154,16 @@ pub(crate) fn shows_error<V: View>(
         c.silhouette_pixels
     } else {
         c.geometry_pixels
+    };
+    let towards = |l: &LightSource| corners.map(|p| l.towards(p));
+    let on_terminator = c.lights.iter().any(|l| cone.edge_on(towards(l)));
+    let least = if on_terminator {
+        tolerance.min(c.silhouette_pixels)
+    } else {
+        tolerance
+    };
+    let Some(g) = geometric_bound(h, t, at, patch, scratch, least * pixel) else {
+        return true;
     };
     if g > tolerance * pixel {
         return true;
@@ -171,7 +179,6 @@ pub(crate) fn shows_error<V: View>(
     if crease_corner && size > c.terminator_pixels * pixel {
         return true;
     }
-    let towards = |l: &LightSource| corners.map(|p| l.towards(p));
     let lit = c.lights.is_empty() || c.lights.iter().any(|l| cone.faces(towards(l)));
     // The spread allowed grows as the leaf shrinks below `shading_pixels`: an interpolated
     // normal errs over fewer pixels. Not for the butterfly, whose normals the tessellation
@@ -185,8 +192,7 @@ pub(crate) fn shows_error<V: View>(
         return true;
     }
     // On a light's terminator the leaf draws the shading's edge and casts a shadow's edge.
-    (size > c.terminator_pixels * pixel || g > c.silhouette_pixels * pixel)
-        && c.lights.iter().any(|l| cone.edge_on(towards(l)))
+    on_terminator && (size > c.terminator_pixels * pixel || g > c.silhouette_pixels * pixel)
 }
 
 /// The share of `normal_degrees` a butterfly leaf may spread: its normals are averaged from
@@ -237,11 +243,13 @@ pub(crate) fn faces_away(
     let Some(axis) = normals.iter().copied().sum::<DVec3>().try_normalize() else {
         return false;
     };
-    let theta = 1.25
-        * normals
-            .iter()
-            .map(|n| n.angle_between(axis))
-            .fold(0.0f64, f64::max);
+    // The widest normal is the one with the smallest cosine (one `acos`, not one each).
+    let cos_widest = normals
+        .iter()
+        .map(|n| n.dot(axis))
+        .fold(1.0f64, f64::min)
+        .clamp(-1.0, 1.0);
+    let theta = 1.25 * cos_widest.acos();
     if theta > 60f64.to_radians() {
         return false;
     }
@@ -389,8 +397,15 @@ impl<R: RaySet> Predicate<R> {
                             // silhouette, is all that shows.
                             let shows = if hidden {
                                 on_terminator(h, tri, at, patch, c)
-                                    && geometric_bound(h, tri, at, patch, scratch)
-                                        .is_none_or(|g| g > c.silhouette_pixels * pixel)
+                                    && geometric_bound(
+                                        h,
+                                        tri,
+                                        at,
+                                        patch,
+                                        scratch,
+                                        c.silhouette_pixels * pixel,
+                                    )
+                                    .is_none_or(|g| g > c.silhouette_pixels * pixel)
                             } else {
                                 shows_error(h, tri, at, patch, c, view, pixel, scratch)
                             };
