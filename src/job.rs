@@ -291,7 +291,7 @@ fn subdivide(
             match st.stop {
                 StopReason::Converged => {}
                 StopReason::MaxTriangles if by_budget => eprintln!(
-                    "warning: {}: object {}: refinement stopped at {} leaves by the memory budget ({:.1} GiB: a quarter of this machine's memory, or SUBTRACE_MEMORY_BUDGET_MIB; at about {ADAPTIVE_RENDER_BYTES_PER_TRIANGLE} bytes per triangle); the image is coarser than subdivision.pixel_tolerance asks",
+                    "warning: {}: object {}: refinement stopped at {} leaves by the memory budget ({:.1} GiB: a quarter of this machine's memory, or SUBTRACE_MEMORY_BUDGET_MIB; at about {ADAPTIVE_RENDER_BYTES_PER_TRIANGLE} bytes per triangle); the image is coarser than subdivision.criterion asks",
                     scene.path.display(),
                     index + 1,
                     st.leaves,
