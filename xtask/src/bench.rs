@@ -151,7 +151,9 @@ pub fn markdown(suite: Option<&SuiteResults>, criterion: &[CriterionResult]) -> 
                     .map_or("–".into(), |d| format!("{:.3} %", d.share * 100.0)),
             );
         }
-        m.push_str("\nTimes are refine + tessellate + BVH + trace of one render each. The uniform level is the deepest the adaptive run reached or the deepest that fits the memory budget; `suite/report.md` beside this file says which, with images.\n\n");
+        m.push_str("\nTimes are refine + tessellate + BVH + trace of one render each. The uniform level is the deepest the adaptive run reached or the deepest that fits the memory budget; `suite/report.md` beside this file says which, with images.\n");
+        crate::report::fair_table(&mut m, r);
+        m.push('\n');
     }
     m.push_str("## Criterion benches\n\n| bench | median | throughput |\n|---|---:|---:|\n");
     for c in criterion {

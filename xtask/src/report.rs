@@ -386,7 +386,7 @@ pub fn write(r: &SuiteResults, out: &Path) -> anyhow::Result<()> {
 
 /// The fair comparison's table: the cheapest uniform level as close to the converged image
 /// as the adaptive image, and the adaptive render's cost over it.
-fn fair_table(m: &mut String, r: &SuiteResults) {
+pub fn fair_table(m: &mut String, r: &SuiteResults) {
     let _ = writeln!(m, "\n## Does adaptive pay? (the fair comparison)\n");
     let _ = writeln!(
         m,

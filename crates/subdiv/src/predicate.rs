@@ -115,11 +115,17 @@ pub fn may_be_on_silhouette(h: &Hierarchy, t: u32, eye: DVec3) -> Option<bool> {
     let (_, at) = volume_and_source(h, t, &mut patch);
     let tri = &h.tris[t as usize];
     let cone = NormalCone::of(h, tri, &h.tris[at as usize], &mut patch)?;
-    let sharp = (0..3).any(|j| tri.is_crease(j) || tri.is_boundary(j));
     let sight = tri
         .v
         .map(|lv| (h.identity(lv).limit - eye).normalize_or_zero());
-    Some(sharp || cone.edge_on(sight))
+    Some(on_silhouette(tri, &cone, sight))
+}
+
+/// Whether leaf `t`, whose normal cone is `cone`, may draw a silhouette seen along `sight`
+/// (one line of sight per corner): the cone turns edge-on to them, or the leaf has a crease
+/// or boundary edge, which can be a silhouette whatever the normals beside it say.
+fn on_silhouette(t: &Tri, cone: &NormalCone, sight: [DVec3; 3]) -> bool {
+    (0..3).any(|j| t.is_crease(j) || t.is_boundary(j)) || cone.edge_on(sight)
 }
 
 /// Whether leaf `t` shows an error above `c`'s tolerances, one pixel being `pixel` world
@@ -148,9 +154,7 @@ pub(crate) fn shows_error<V: View>(
         return true;
     };
     let corners = t.v.map(|lv| h.identity(lv).limit);
-    // A crease or a boundary can be a silhouette whatever the normals beside it say.
-    let sharp = (0..3).any(|j| t.is_crease(j) || t.is_boundary(j));
-    let tolerance = if sharp || cone.edge_on(corners.map(|p| view.sight(p))) {
+    let tolerance = if on_silhouette(t, &cone, corners.map(|p| view.sight(p))) {
         c.silhouette_pixels
     } else {
         c.geometry_pixels
