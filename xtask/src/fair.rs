@@ -83,6 +83,8 @@ pub struct DeepestUniform<'a> {
     pub stats: &'a RenderStats,
     /// Its peak heap.
     pub heap: u64,
+    /// Why this level (as the uniform comparison says).
+    pub why: &'a str,
 }
 
 /// Runs the fair comparison of `entry`: renders the converged image (the entry's
@@ -104,10 +106,7 @@ pub fn compare_fairly(
     let (converged, description) = if entry.converged.is_empty() {
         (
             deepest.image,
-            format!(
-                "uniform level {} (the deepest that fits the budget)",
-                deepest.level
-            ),
+            format!("uniform {}", deepest.why),
         )
     } else {
         let overrides: Vec<String> = entry
@@ -122,7 +121,7 @@ pub fn compare_fairly(
         (
             &rendered,
             format!(
-                "`--set {}`: {} triangles, deepest level {}",
+                "the scene with --set {}: {} triangles, deepest level {}",
                 entry.converged.join(" --set "),
                 stats.triangles,
                 stats.deepest_level

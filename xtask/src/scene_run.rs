@@ -235,6 +235,7 @@ pub fn run_entry(
             image: &u,
             stats: &stats,
             heap,
+            why: &uniform.why,
         };
         fair = Some(compare_fairly(
             entry,
