@@ -104,10 +104,7 @@ pub fn compare_fairly(
 ) -> anyhow::Result<FairComparison> {
     let rendered;
     let (converged, description) = if entry.converged.is_empty() {
-        (
-            deepest.image,
-            format!("uniform {}", deepest.why),
-        )
+        (deepest.image, format!("uniform {}", deepest.why))
     } else {
         let overrides: Vec<String> = entry
             .overrides
