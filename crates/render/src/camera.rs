@@ -54,8 +54,11 @@ pub struct Camera {
     pub width: u32,
     /// Image height in pixels.
     pub height: u32,
-    /// The projection.
-    pub projection: Projection,
+    /// The projection (read it with [`Camera::projection`]).
+    projection: Projection,
+    /// Half the view's height at unit distance (pinhole) or in scene units (orthographic),
+    /// made once: every ray and projection reads it.
+    half_height: f64,
     /// Samples per pixel along each axis (`n × n` per pixel).
     pub samples: u32,
     /// The seed of the sample jitter.
@@ -107,6 +110,10 @@ impl Camera {
             width,
             height,
             projection,
+            half_height: match projection {
+                Projection::Pinhole { fov_y_deg } => (fov_y_deg.to_radians() / 2.0).tan(),
+                Projection::Orthographic { height } => height / 2.0,
+            },
             samples: 1,
             seed: 0,
             tolerance: 1.0,
@@ -114,12 +121,14 @@ impl Camera {
         })
     }
 
+    /// The projection.
+    pub fn projection(&self) -> Projection {
+        self.projection
+    }
+
     /// Half the view's height at unit distance (pinhole) or in scene units (orthographic).
     fn half_height(&self) -> f64 {
-        match self.projection {
-            Projection::Pinhole { fov_y_deg } => (fov_y_deg.to_radians() / 2.0).tan(),
-            Projection::Orthographic { height } => height / 2.0,
-        }
+        self.half_height
     }
 
     /// Screen coordinates in `[-1, 1]` (x scaled by the aspect) of continuous pixel `(x, y)`.

@@ -81,9 +81,15 @@ impl TracedWorld {
             {
                 continue;
             }
-            let half = (to_light + view).normalize_or_zero();
-            let spec = n.dot(half).max(0.0).powf(mat.shininess) * (mat.shininess + 8.0)
-                / (8.0 * std::f32::consts::PI);
+            // The highlight's `powf` only for a material that has one (0 · spec adds
+            // nothing: the sum is the same to the bit).
+            let spec = if mat.specular.iter().any(|&s| s != 0.0) {
+                let half = (to_light + view).normalize_or_zero();
+                n.dot(half).max(0.0).powf(mat.shininess) * (mat.shininess + 8.0)
+                    / (8.0 * std::f32::consts::PI)
+            } else {
+                0.0
+            };
             out = std::array::from_fn(|k| {
                 out[k]
                     + irradiance[k]
