@@ -1,16 +1,20 @@
 //! Criterion benchmarks of adaptive refinement: the bunny filling a 1920×1080 pinhole view
 //! (vertical fov 30°) at ε_d = 1 pixel, Loop, refinement + tessellation; the same with the
-//! camera ten times nearer; and a quarter-size view. Run: `cargo bench -p subtrace-subdiv
+//! camera ten times nearer; and a quarter-size view; each under the paper's criterion and
+//! under the error criterion as the scenes run it (one directional light, back faces
+//! culled; `error/…`). Run: `cargo bench -p subtrace-subdiv
 //! --bench adaptive`. Figures per run (triangles, per covered pixel, bytes) come from
 //! `cargo run --release -p subtrace-subdiv --example adaptive_bunny`.
 
 use std::hint::black_box;
 
-use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use criterion::{Throughput, criterion_group, criterion_main};
 use glam::DVec3;
 use subtrace_mesh::{BuildOptions, HalfEdgeMesh, io};
 use subtrace_render::{Camera, Projection};
-use subtrace_subdiv::{AdaptiveOptions, AdaptiveRefiner, Creases, Scheme};
+use subtrace_subdiv::{
+    AdaptiveOptions, AdaptiveRefiner, Creases, Criterion, ErrorCriterion, LightSource, Scheme,
+};
 
 fn bunny() -> HalfEdgeMesh {
     let soup = io::read_mesh(&subtrace_fixtures::data_meshes_dir().join("bunny.obj")).unwrap();
@@ -32,14 +36,44 @@ fn view(mesh: &HalfEdgeMesh, w: u32, h: u32, nearer: f64) -> Camera {
     .unwrap()
 }
 
-fn bench(c: &mut Criterion) {
+fn bench(c: &mut criterion::Criterion) {
     let mesh = bunny();
     let mut g = c.benchmark_group("adaptive");
     g.sample_size(10);
-    for (name, w, h, nearer) in [
-        ("bunny_960x540", 960, 540, 1.0),
-        ("bunny_1920x1080", 1920, 1080, 1.0),
-        ("bunny_closeup_1920x1080", 1920, 1080, 10.0),
+    let error = AdaptiveOptions {
+        cull_back_facing: true,
+        criterion: Criterion::Error(ErrorCriterion {
+            lights: vec![LightSource::Directional {
+                towards: DVec3::new(0.4, 0.8, 1.0).normalize(),
+            }],
+            ..ErrorCriterion::default()
+        }),
+        ..AdaptiveOptions::default()
+    };
+    for (name, w, h, nearer, options) in [
+        ("bunny_960x540", 960, 540, 1.0, AdaptiveOptions::default()),
+        (
+            "bunny_1920x1080",
+            1920,
+            1080,
+            1.0,
+            AdaptiveOptions::default(),
+        ),
+        (
+            "bunny_closeup_1920x1080",
+            1920,
+            1080,
+            10.0,
+            AdaptiveOptions::default(),
+        ),
+        ("error/bunny_1920x1080", 1920, 1080, 1.0, error.clone()),
+        (
+            "error/bunny_closeup_1920x1080",
+            1920,
+            1080,
+            10.0,
+            error.clone(),
+        ),
     ] {
         let v = view(&mesh, w, h, nearer);
         let run = || {
@@ -47,7 +81,7 @@ fn bench(c: &mut Criterion) {
                 black_box(&mesh),
                 Scheme::Loop,
                 &Creases::none(),
-                AdaptiveOptions::default(),
+                options.clone(),
             );
             r.refine(&&v);
             r.tessellate()
