@@ -126,11 +126,6 @@ impl Camera {
         self.projection
     }
 
-    /// Half the view's height at unit distance (pinhole) or in scene units (orthographic).
-    fn half_height(&self) -> f64 {
-        self.half_height
-    }
-
     /// Screen coordinates in `[-1, 1]` (x scaled by the aspect) of continuous pixel `(x, y)`.
     fn screen(&self, x: f64, y: f64) -> (f64, f64) {
         let (w, h) = (f64::from(self.width), f64::from(self.height));
@@ -141,7 +136,7 @@ impl Camera {
     /// direction.
     pub fn ray(&self, x: f64, y: f64) -> (DVec3, DVec3) {
         let (sx, sy) = self.screen(x, y);
-        let s = self.half_height();
+        let s = self.half_height;
         match self.projection {
             Projection::Pinhole { .. } => (
                 self.eye,
@@ -161,7 +156,7 @@ impl Camera {
         if z <= 0.0 {
             return None;
         }
-        let s = self.half_height();
+        let s = self.half_height;
         let (sx, sy) = match self.projection {
             Projection::Pinhole { .. } => (d.dot(self.right) / (z * s), d.dot(self.up) / (z * s)),
             Projection::Orthographic { .. } => (d.dot(self.right) / s, d.dot(self.up) / s),
@@ -235,7 +230,7 @@ impl Camera {
     /// height seen from the eye at the target's distance.
     fn pixel_angle(&self) -> f64 {
         match self.projection {
-            Projection::Pinhole { .. } => 2.0 * self.half_height().atan() / f64::from(self.height),
+            Projection::Pinhole { .. } => 2.0 * self.half_height.atan() / f64::from(self.height),
             Projection::Orthographic { height } => {
                 height / f64::from(self.height) / self.focus.max(1e-300)
             }

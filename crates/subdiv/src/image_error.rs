@@ -242,6 +242,8 @@ fn two_levels_down(
 /// the shading's geometric tests.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct NormalCone {
+    /// The leaf's limit corners (its flat triangle).
+    pub(crate) corners: [DVec3; 3],
     normals: [DVec3; 5],
     len: usize,
     /// The largest angle between two of the smooth normals (not the flat one), in radians.
@@ -277,20 +279,16 @@ impl NormalCone {
             }
         }
         let spread = cos_widest.clamp(-1.0, 1.0).acos();
-        let (_, flat) = flat(h, t);
-        let flat = flat?;
-        normals[smooth] = flat;
+        let (corners, flat) = flat(h, t);
+        normals[smooth] = flat?;
         Some(Self {
+            corners,
             normals,
             len: smooth + 1,
             spread,
         })
     }
 
-    /// Whether the leaf may turn edge-on to `dirs` (one direction per corner, e.g. the
-    /// lines of sight or the directions to a light): `n·d` takes both signs over the
-    /// normals and directions, widened by a quarter of the spread for the normals between
-    /// the corners.
     /// Whether some normal may face `dirs` (one direction per corner): `n·d` above minus
     /// the margin of [`NormalCone::edge_on`] for some normal and direction.
     pub(crate) fn faces(&self, dirs: [DVec3; 3]) -> bool {
@@ -305,6 +303,28 @@ impl NormalCone {
         (self.spread * 0.25).sin()
     }
 
+    /// The directions from each corner towards `light`.
+    pub(crate) fn towards(&self, light: &LightSource) -> [DVec3; 3] {
+        self.corners.map(|p| light.towards(p))
+    }
+
+    /// Whether the leaf may lie on the terminator of one of `lights`: turn edge-on to it.
+    pub(crate) fn on_terminator(&self, lights: &[LightSource]) -> bool {
+        lights.iter().any(|l| self.edge_on(self.towards(l)))
+    }
+
+    /// The longest edge of the leaf's flat triangle, in world units.
+    pub(crate) fn longest_edge(&self) -> f64 {
+        let p = self.corners;
+        (0..3)
+            .map(|j| (p[(j + 1) % 3] - p[j]).length())
+            .fold(0.0, f64::max)
+    }
+
+    /// Whether the leaf may turn edge-on to `dirs` (one direction per corner, e.g. the
+    /// lines of sight or the directions to a light): `n·d` takes both signs over the
+    /// normals and directions, widened by a quarter of the spread for the normals between
+    /// the corners.
     pub(crate) fn edge_on(&self, dirs: [DVec3; 3]) -> bool {
         let margin = self.margin();
         let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
@@ -317,12 +337,4 @@ impl NormalCone {
         }
         lo < margin && hi > -margin
     }
-}
-
-/// The longest edge of the leaf's flat triangle, in world units.
-pub(crate) fn longest_edge(h: &Hierarchy, t: &Tri) -> f64 {
-    let (p, _) = flat(h, t);
-    (0..3)
-        .map(|j| (p[(j + 1) % 3] - p[j]).length())
-        .fold(0.0, f64::max)
 }

@@ -17,9 +17,7 @@ use rustc_hash::FxHashMap;
 use crate::bounds::{BoundingVolume, patch_volume};
 use crate::fan::Patch;
 use crate::hierarchy::{Hierarchy, NONE, Tri};
-use crate::image_error::{
-    Criterion, ErrorCriterion, LightSource, NormalCone, geometric_bound, longest_edge,
-};
+use crate::image_error::{Criterion, ErrorCriterion, NormalCone, geometric_bound};
 use crate::scheme::Scheme;
 use crate::view::{RaySet, View};
 
@@ -115,9 +113,7 @@ pub fn may_be_on_silhouette(h: &Hierarchy, t: u32, eye: DVec3) -> Option<bool> {
     let (_, at) = volume_and_source(h, t, &mut patch);
     let tri = &h.tris[t as usize];
     let cone = NormalCone::of(h, tri, &h.tris[at as usize], &mut patch)?;
-    let sight = tri
-        .v
-        .map(|lv| (h.identity(lv).limit - eye).normalize_or_zero());
+    let sight = cone.corners.map(|p| (p - eye).normalize_or_zero());
     Some(on_silhouette(tri, &cone, sight))
 }
 
@@ -153,14 +149,12 @@ pub(crate) fn shows_error<V: View>(
     let Some(cone) = NormalCone::of(h, t, at, patch) else {
         return true;
     };
-    let corners = t.v.map(|lv| h.identity(lv).limit);
-    let tolerance = if on_silhouette(t, &cone, corners.map(|p| view.sight(p))) {
+    let tolerance = if on_silhouette(t, &cone, cone.corners.map(|p| view.sight(p))) {
         c.silhouette_pixels
     } else {
         c.geometry_pixels
     };
-    let towards = |l: &LightSource| corners.map(|p| l.towards(p));
-    let on_terminator = c.lights.iter().any(|l| cone.edge_on(towards(l)));
+    let on_terminator = cone.on_terminator(&c.lights);
     let least = if on_terminator {
         tolerance.min(c.silhouette_pixels)
     } else {
@@ -172,7 +166,7 @@ pub(crate) fn shows_error<V: View>(
     if g > tolerance * pixel {
         return true;
     }
-    let size = longest_edge(h, t);
+    let size = cone.longest_edge();
     // A crease vertex has one normal in the tessellation, which the triangles of both sides
     // interpolate: the band it shades wrongly is one leaf wide. (The fans are the leaf's
     // corners', or an ancestor's, which then stands in for them.)
@@ -183,7 +177,7 @@ pub(crate) fn shows_error<V: View>(
     if crease_corner && size > c.terminator_pixels * pixel {
         return true;
     }
-    let lit = c.lights.is_empty() || c.lights.iter().any(|l| cone.faces(towards(l)));
+    let lit = c.lights.is_empty() || c.lights.iter().any(|l| cone.faces(cone.towards(l)));
     // The spread allowed grows as the leaf shrinks below `shading_pixels`: an interpolated
     // normal errs over fewer pixels. Not for the butterfly, whose normals the tessellation
     // averages from its flat triangles (they err by about the spread at every corner).
@@ -205,17 +199,6 @@ pub(crate) fn shows_error<V: View>(
 /// from the paper criterion's image, 1° 0.0042 %; on the butterfly cube of `cube-blob`, 1°
 /// leaves 0.052 %, 0.5° 0.0051 %).
 const BUTTERFLY_SPREAD: f64 = 1.0 / 6.0;
-
-/// Whether leaf `t` may turn edge-on to one of `c`'s lights (and so casts a shadow's edge).
-fn on_terminator(h: &Hierarchy, t: &Tri, at: &Tri, patch: &mut Patch, c: &ErrorCriterion) -> bool {
-    let Some(cone) = NormalCone::of(h, t, at, patch) else {
-        return true;
-    };
-    let corners = t.v.map(|lv| h.identity(lv).limit);
-    c.lights
-        .iter()
-        .any(|l| cone.edge_on(corners.map(|p| l.towards(p))))
-}
 
 /// Whether the patch whose corner fans `patch` holds faces wholly away from `eye`: the cone
 /// of the unit normals of the control faces around its corners (axis `a`, half-angle `θ`)
@@ -400,7 +383,8 @@ impl<R: RaySet> Predicate<R> {
                             // terminator: its distance from the limit surface, as on a
                             // silhouette, is all that shows.
                             let shows = if hidden {
-                                on_terminator(h, tri, at, patch, c)
+                                NormalCone::of(h, tri, at, patch)
+                                    .is_none_or(|cone| cone.on_terminator(&c.lights))
                                     && geometric_bound(
                                         h,
                                         tri,

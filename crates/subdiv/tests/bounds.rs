@@ -11,7 +11,8 @@ use subtrace_mesh::{BuildOptions, FaceId, HalfEdgeMesh, VertexId};
 use subtrace_subdiv::bounds::BoundingVolume;
 use subtrace_subdiv::predicate::{self, leaf_volume};
 use subtrace_subdiv::{
-    AdaptiveOptions, AdaptiveRefiner, Creases, EverythingView, Hierarchy, Scheme, refine_uniform,
+    AdaptiveOptions, AdaptiveRefiner, Creases, EverythingView, Hierarchy, Scheme,
+    UniformSubdivision, refine_uniform,
 };
 
 fn build(s: &Soup) -> HalfEdgeMesh {
@@ -56,6 +57,48 @@ fn check(
     check_deeper(mesh, scheme, creases, level, 5)
 }
 
+/// `mesh` refined everywhere to `level` (every leaf at that level).
+fn refined_everywhere(
+    mesh: &HalfEdgeMesh,
+    scheme: Scheme,
+    creases: &Creases,
+    level: u8,
+) -> AdaptiveRefiner {
+    let options = AdaptiveOptions {
+        max_level: level,
+        ..Default::default()
+    };
+    let mut r = AdaptiveRefiner::new(mesh, scheme, creases, options);
+    r.refine(&EverythingView {
+        eye: DVec3::splat(1e3),
+        epsilon: 0.0,
+    });
+    r
+}
+
+/// Uniform subdivision of `mesh` `deeper` levels below the deepest leaf of `r`, with that
+/// leaf's level.
+fn deeper_than_every_leaf(
+    mesh: &HalfEdgeMesh,
+    scheme: Scheme,
+    r: &AdaptiveRefiner,
+    deeper: u8,
+) -> (UniformSubdivision, u8) {
+    let deepest = r
+        .hierarchy()
+        .leaves()
+        .map(|(_, t)| t.level())
+        .max()
+        .unwrap();
+    let u = refine_uniform(
+        mesh,
+        scheme,
+        usize::from(deepest + deeper),
+        &Creases::none(),
+    );
+    (u, deepest)
+}
+
 /// As [`check`], `deeper` levels deeper.
 fn check_deeper(
     mesh: &HalfEdgeMesh,
@@ -64,19 +107,7 @@ fn check_deeper(
     level: u8,
     deeper: u8,
 ) -> Result<usize, TestCaseError> {
-    let mut r = AdaptiveRefiner::new(
-        mesh,
-        scheme,
-        creases,
-        AdaptiveOptions {
-            max_level: level,
-            ..Default::default()
-        },
-    );
-    r.refine(&EverythingView {
-        eye: DVec3::splat(1e3),
-        epsilon: 0.0,
-    });
+    let r = refined_everywhere(mesh, scheme, creases, level);
     let h = r.hierarchy();
     let u = refine_uniform(mesh, scheme, usize::from(level + deeper), creases);
     let fine = &u.finest().mesh;
@@ -307,18 +338,9 @@ fn check_geometric_error(
     deeper: u8,
 ) -> usize {
     let h = r.hierarchy();
-    let deepest = h.leaves().map(|(_, t)| t.level()).max().unwrap();
-    let u = refine_uniform(
-        mesh,
-        scheme,
-        usize::from(deepest + deeper),
-        &Creases::none(),
-    );
-    let points = if scheme == Scheme::Loop {
-        u.limit_positions()
-    } else {
-        u.finest().mesh.positions().to_vec()
-    };
+    let (u, deepest) = deeper_than_every_leaf(mesh, scheme, r, deeper);
+    // On the limit surface for Loop; the butterfly's points are its limit points.
+    let points = u.limit_positions();
     let fine = &u.finest().mesh;
     let mut checks = 0;
     for (t, tri) in h.leaves() {
@@ -361,11 +383,7 @@ proptest! {
     ) {
         let scheme = if butterfly { Scheme::Butterfly } else { Scheme::Loop };
         let mesh = build(&soup);
-        let mut r = AdaptiveRefiner::new(&mesh, scheme, &Creases::none(), AdaptiveOptions {
-            max_level: level,
-            ..Default::default()
-        });
-        r.refine(&EverythingView { eye: DVec3::splat(1e3), epsilon: 0.0 });
+        let r = refined_everywhere(&mesh, scheme, &Creases::none(), level);
         check_geometric_error(&mesh, scheme, &r, 5);
     }
 }
@@ -411,13 +429,7 @@ fn check_silhouettes(
     deeper: u8,
 ) -> (usize, usize) {
     let h = r.hierarchy();
-    let deepest = h.leaves().map(|(_, t)| t.level()).max().unwrap();
-    let u = refine_uniform(
-        mesh,
-        Scheme::Loop,
-        usize::from(deepest + deeper),
-        &Creases::none(),
-    );
+    let (u, deepest) = deeper_than_every_leaf(mesh, Scheme::Loop, r, deeper);
     let points = u.limit_positions();
     let normals = subtrace_subdiv::limit::loop_limit_normals(u.finest());
     let fine = &u.finest().mesh;
@@ -458,11 +470,7 @@ proptest! {
         seed in any::<u64>(),
     ) {
         let mesh = build(&soup);
-        let mut r = AdaptiveRefiner::new(&mesh, Scheme::Loop, &Creases::none(), AdaptiveOptions {
-            max_level: level,
-            ..Default::default()
-        });
-        r.refine(&EverythingView { eye: DVec3::splat(1e3), epsilon: 0.0 });
+        let r = refined_everywhere(&mesh, Scheme::Loop, &Creases::none(), level);
         let mut rng = fx::Rng::new(seed);
         let eye = DVec3::new(rng.unit() - 0.5, rng.unit() - 0.5, rng.unit() - 0.5).normalize() * 4.0;
         let (edge_on, missed) = check_silhouettes(&mesh, &r, eye, 5);
