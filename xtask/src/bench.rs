@@ -220,7 +220,7 @@ pub fn run(
     let mut report = markdown(results.as_ref(), &criterion);
     if !skip_peer {
         report.push_str("\n## Against Embree (`cargo xtask peer`)\n\n");
-        match crate::peer::run() {
+        match crate::peer::run(&[]) {
             Ok((_, peer)) => report.push_str(&crate::peer::markdown(&peer)),
             Err(e) => {
                 let _ = writeln!(report, "Not run: {e:#}");

@@ -121,7 +121,11 @@ Timings from this (dev) build are indicative; `cargo xtask bench` measures from 
     /// covered pixels where both hit the same triangle. Embree runs from Python (the embreex
     /// package, with numpy, in a virtual environment made under target/peer/venv; it needs
     /// python3 with venv and PyPI). Runs from a release build (a dev build re-runs itself).
-    Peer,
+    Peer {
+        /// Run only these cases: bunny-l3, bunny-l5, default, bunny (all when none given).
+        #[arg(long, value_delimiter = ',')]
+        only: Vec<String>,
+    },
 }
 
 fn run(cli: Cli) -> anyhow::Result<bool> {
@@ -162,11 +166,16 @@ fn run(cli: Cli) -> anyhow::Result<bool> {
             eprintln!("bench: {}", p.display());
             Ok(true)
         }
-        Task::Peer => {
-            if workspace::rerun_in_release(&["peer"])? {
+        Task::Peer { only } => {
+            let joined = only.join(",");
+            let mut args = vec!["peer"];
+            if !only.is_empty() {
+                args.extend(["--only", &joined]);
+            }
+            if workspace::rerun_in_release(&args)? {
                 return Ok(true);
             }
-            let (p, _) = peer::run()?;
+            let (p, _) = peer::run(&only)?;
             print!("{}", std::fs::read_to_string(&p)?);
             eprintln!("peer: {}", p.display());
             Ok(true)

@@ -121,19 +121,23 @@ fn uniform_bunny(levels: usize) -> anyhow::Result<Case> {
     })
 }
 
-/// The cases the issue names: the bunny at L3 and L5, and the 1080p adaptive tessellations
-/// of `default.toml` and `bunny.toml` with the paper's criterion.
-fn cases() -> anyhow::Result<Vec<Case>> {
+/// The cases the issue names, by key: the bunny at L3 and L5 (`bunny-l3`, `bunny-l5`), and
+/// the 1080p adaptive tessellations of `default.toml` and `bunny.toml` with the paper's
+/// criterion (`default`, `bunny`).
+pub const CASES: [&str; 4] = ["bunny-l3", "bunny-l5", "default", "bunny"];
+
+/// The case `key` (one of [`CASES`]).
+fn case(key: &str) -> anyhow::Result<Case> {
     let paper = ["subdivision.criterion=paper", "subdivision.mode=adaptive"];
-    let mut out = vec![uniform_bunny(3)?, uniform_bunny(5)?];
-    for name in ["default", "bunny"] {
-        let s = scene(name, &paper)?;
-        out.push(tessellate(
-            &format!("{name}.toml, adaptive (paper) at 1080p"),
-            &s,
-        )?);
+    match key {
+        "bunny-l3" => uniform_bunny(3),
+        "bunny-l5" => uniform_bunny(5),
+        "default" | "bunny" => tessellate(
+            &format!("{key}.toml, adaptive (paper) at 1080p"),
+            &scene(key, &paper)?,
+        ),
+        _ => bail!("no peer case {key:?}; the cases are {}", CASES.join(", ")),
     }
-    Ok(out)
 }
 
 fn write_f32(path: &Path, rows: impl Iterator<Item = [f32; 3]>) -> anyhow::Result<()> {
@@ -339,13 +343,23 @@ pub fn markdown(results: &[PeerResult]) -> String {
 ///
 /// # Errors
 ///
-/// No Python, a failed install, a failed Embree run, or a scene that does not load.
-pub fn run() -> anyhow::Result<(PathBuf, Vec<PeerResult>)> {
+/// An unknown case, no Python, a failed install, a failed Embree run, or a scene that does
+/// not load.
+pub fn run(only: &[String]) -> anyhow::Result<(PathBuf, Vec<PeerResult>)> {
+    for key in only {
+        if !CASES.contains(&key.as_str()) {
+            bail!("no peer case {key:?}; the cases are {}", CASES.join(", "));
+        }
+    }
     let dir = target_dir().join("peer");
     std::fs::create_dir_all(&dir)?;
     let py = python(&dir)?;
     let mut results = Vec::new();
-    for case in cases()? {
+    for key in CASES
+        .iter()
+        .filter(|k| only.is_empty() || only.iter().any(|o| o == *k))
+    {
+        let case = case(key)?;
         eprintln!("peer: {} ({} triangles)", case.name, case.triangles.len());
         results.push(measure(&case, &dir, &py)?);
     }

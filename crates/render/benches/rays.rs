@@ -1,5 +1,5 @@
 //! Criterion benchmark of the ray search: primary closest-hit rays through the pixel
-//! centres of a 1920×1080 view of the bunny (uniform Loop level 3 at the limit: 235k
+//! centres of a 1920×1080 view of the bunny (the rays made beforehand) (uniform Loop level 3 at the limit: 235k
 //! triangles, the size Embree's figure in the issue is for), one and two threads.
 //! Also the BVH build over the same triangles and over level 5 (3.76M), the cost that
 //! dominates large renders.
@@ -33,13 +33,17 @@ fn bench(c: &mut Criterion) {
         1080,
     )
     .unwrap();
-    let eye = view.eye.as_vec3();
-    let trace_row = |y: u32| {
-        (0..1920u32)
-            .filter(|&x| {
-                let d = view.ray(f64::from(x) + 0.5, f64::from(y) + 0.5).1.as_vec3();
-                bvh.closest_hit(eye, d, 0.0, f32::INFINITY).is_some()
-            })
+    // The rays are made once, as `cargo xtask peer` makes them, so the search alone is timed.
+    let rays: Vec<(Vec3, Vec3)> = (0..1080u32)
+        .flat_map(|y| (0..1920u32).map(move |x| (x, y)))
+        .map(|(x, y)| {
+            let (o, d) = view.ray(f64::from(x) + 0.5, f64::from(y) + 0.5);
+            (o.as_vec3(), d.as_vec3())
+        })
+        .collect();
+    let trace_row = |row: &[(Vec3, Vec3)]| {
+        row.iter()
+            .filter(|(o, d)| bvh.closest_hit(*o, *d, 0.0, f32::INFINITY).is_some())
             .count()
     };
     let mut g = c.benchmark_group("rays");
@@ -55,9 +59,7 @@ fn bench(c: &mut Criterion) {
             format!("primary_1920x1080_bunny235k_{threads}_threads"),
             |b| {
                 b.iter(|| {
-                    pool.install(|| {
-                        black_box((0..1080u32).into_par_iter().map(trace_row).sum::<usize>())
-                    })
+                    pool.install(|| black_box(rays.par_chunks(1920).map(trace_row).sum::<usize>()))
                 })
             },
         );

@@ -1,16 +1,17 @@
-//! The BVH over a triangle list: obvhs's compressed-wide BVH (CWBVH), traversed with our
-//! watertight triangle test inside obvhs's traversal closure (obvhs's own Möller–Trumbore
-//! test lets rays through shared edges and gives no barycentrics).
+//! The BVH over a triangle list and its two queries, closest hit and any hit. Built by
+//! obvhs (its binary PLOC tree, collapsed by [`crate::bvh_build`]) and traversed by our own
+//! loop: [`WIDTH`]-wide nodes entered nearest first, leaves of four triangles tested at
+//! once with the watertight test of [`crate::triangle`]. The closest hit is the least
+//! `(t, triangle)`, so it does not depend on the order of the tree.
 
-use std::time::Duration;
+use std::cell::RefCell;
 
-use glam::{Vec3, Vec3A};
-use obvhs::BvhBuildParams;
-use obvhs::cwbvh::CwBvh;
-use obvhs::ray::{Ray, RayHit};
-use obvhs::triangle::Triangle;
+use glam::Vec3;
 
+use crate::bvh_build::{WideTree, build};
+use crate::bvh_node::{EMPTY, LEAF, RayBoxes, WIDTH, within_reach};
 use crate::triangle::{PreparedRay, TriangleHit};
+use crate::triangle_block::Nearest;
 
 /// A closest hit: the triangle and where on it.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -24,11 +25,16 @@ pub struct Hit {
 /// A BVH over triangles (f32 vertex positions).
 #[derive(Debug)]
 pub struct Bvh {
-    bvh: Option<CwBvh>,
-    /// Triangles in BVH order, so the closure reads them sequentially.
-    tris: Vec<[Vec3; 3]>,
-    /// For each triangle in BVH order, its index in the input.
-    original: Vec<u32>,
+    tree: Option<WideTree>,
+    len: usize,
+}
+
+/// A traversal stack entry: a child reference and the distance at which the ray enters it.
+type Entry = (u32, f32);
+
+thread_local! {
+    /// Each thread's traversal stack, kept between rays (no allocation per ray).
+    static STACK: RefCell<Vec<Entry>> = const { RefCell::new(Vec::new()) };
 }
 
 impl Bvh {
@@ -38,91 +44,205 @@ impl Bvh {
     ///
     /// If a corner index is out of range.
     pub fn new(positions: &[Vec3], triangles: &[[u32; 3]]) -> Self {
-        if triangles.is_empty() {
-            return Self {
-                bvh: None,
-                tris: Vec::new(),
-                original: Vec::new(),
-            };
-        }
-        let prims: Vec<Triangle> = triangles
-            .iter()
-            .map(|t| {
-                let [a, b, c] = t.map(|i| Vec3A::from(positions[i as usize]));
-                Triangle {
-                    v0: a,
-                    v1: b,
-                    v2: c,
-                }
-            })
-            .collect();
-        let bvh = obvhs::cwbvh::builder::build_cwbvh_from_tris(
-            &prims,
-            BvhBuildParams::medium_build(),
-            &mut Duration::default(),
-        );
-        let original = bvh.primitive_indices.clone();
-        let tris = original
-            .iter()
-            .map(|&i| triangles[i as usize].map(|k| positions[k as usize]))
-            .collect();
         Self {
-            bvh: Some(bvh),
-            tris,
-            original,
+            tree: (!triangles.is_empty()).then(|| build(positions, triangles)),
+            len: triangles.len(),
+        }
+    }
+
+    #[cfg(test)]
+    fn of_tree(tree: WideTree, len: usize) -> Self {
+        Self {
+            tree: Some(tree),
+            len,
         }
     }
 
     /// The number of triangles.
     pub fn len(&self) -> usize {
-        self.original.len()
+        self.len
     }
 
     /// Whether there are no triangles.
     pub fn is_empty(&self) -> bool {
-        self.original.is_empty()
+        self.len == 0
     }
 
-    fn ray(origin: Vec3, dir: Vec3, t_min: f32, t_max: f32) -> Ray {
-        // obvhs takes the traversal octant from the sign bits: a `-0.0` component would
-        // disagree with its (positive) safe inverse and miss axis-aligned geometry.
-        let dir = dir + Vec3::ZERO;
-        Ray::new(origin.into(), dir.into(), t_min, t_max)
+    /// Runs `f` with a stack deep enough for this tree: every inner node on a path pushes
+    /// at most `WIDTH − 1` entries.
+    fn with_stack<R>(tree: &WideTree, f: impl FnOnce(&mut [Entry]) -> R) -> R {
+        STACK.with(|s| {
+            let mut s = s.borrow_mut();
+            let need = tree.depth * (WIDTH - 1) + 1;
+            if s.len() < need {
+                s.resize(need, (EMPTY, 0.0));
+            }
+            f(&mut s)
+        })
     }
 
-    /// The closest hit of `origin + t·dir` with `t` in `(t_min, t_max)`.
+    /// The closest hit of `origin + t·dir` with `t` in `(t_min, t_max)`; of triangles hit
+    /// at the same `t`, the one with the smallest index.
     pub fn closest_hit(&self, origin: Vec3, dir: Vec3, t_min: f32, t_max: f32) -> Option<Hit> {
-        let bvh = self.bvh.as_ref()?;
-        let prepared = PreparedRay::new(origin, dir);
-        let mut best: Option<(u32, TriangleHit)> = None;
-        let mut hit = RayHit::none();
-        bvh.ray_traverse(Self::ray(origin, dir, t_min, t_max), &mut hit, |ray, id| {
-            let [a, b, c] = self.tris[id];
-            match prepared.intersect(a, b, c, t_min, ray.tmax) {
-                Some(h) => {
-                    best = Some((id as u32, h));
-                    h.t
+        let tree = self.tree.as_ref()?;
+        let ray = PreparedRay::new(origin, dir);
+        let boxes = RayBoxes::new(origin, dir);
+        let mut nearest = Nearest::new(t_max);
+        Self::with_stack(tree, |stack| {
+            let mut top = 0;
+            let mut at = tree.root;
+            loop {
+                if at & LEAF != 0 {
+                    tree.blocks[(at & !LEAF) as usize].nearest(&ray, t_min, &mut nearest);
+                } else {
+                    let node = &tree.nodes[at as usize];
+                    let (mask, entry) = node.enter(&boxes, t_min, nearest.t);
+                    if mask != 0 {
+                        // Push the entered children farthest first; go on with the nearest.
+                        let mut order = [(0u32, 0.0f32); WIDTH];
+                        let mut k = 0;
+                        let mut m = mask;
+                        while m != 0 {
+                            let i = m.trailing_zeros() as usize;
+                            m &= m - 1;
+                            let e = (node.child[i], entry[i]);
+                            let mut j = k;
+                            while j > 0 && order[j - 1].1 < e.1 {
+                                order[j] = order[j - 1];
+                                j -= 1;
+                            }
+                            order[j] = e;
+                            k += 1;
+                        }
+                        stack[top..top + k - 1].copy_from_slice(&order[..k - 1]);
+                        top += k - 1;
+                        at = order[k - 1].0;
+                        continue;
+                    }
                 }
-                None => f32::INFINITY,
+                // Pop the nearest pending child the ray may still meet something in.
+                loop {
+                    if top == 0 {
+                        return;
+                    }
+                    top -= 1;
+                    let (child, enter) = stack[top];
+                    if within_reach(enter, nearest.t) {
+                        at = child;
+                        break;
+                    }
+                }
             }
         });
-        best.map(|(id, at)| Hit {
-            triangle: self.original[id as usize],
+        nearest.hit.map(|at| Hit {
+            triangle: nearest.triangle,
             at,
         })
     }
 
     /// Whether anything is hit with `t` in `(t_min, t_max)` (shadow rays).
     pub fn any_hit(&self, origin: Vec3, dir: Vec3, t_min: f32, t_max: f32) -> bool {
-        let Some(bvh) = self.bvh.as_ref() else {
+        let Some(tree) = self.tree.as_ref() else {
             return false;
         };
-        let prepared = PreparedRay::new(origin, dir);
-        !bvh.ray_traverse_miss(Self::ray(origin, dir, t_min, t_max), |_, id| {
-            let [a, b, c] = self.tris[id];
-            prepared
-                .intersect(a, b, c, t_min, t_max)
-                .map_or(f32::INFINITY, |h| h.t)
+        let ray = PreparedRay::new(origin, dir);
+        let boxes = RayBoxes::new(origin, dir);
+        Self::with_stack(tree, |stack| {
+            let mut top = 0;
+            stack[0] = (tree.root, 0.0);
+            top += 1;
+            while top > 0 {
+                top -= 1;
+                let at = stack[top].0;
+                if at & LEAF != 0 {
+                    if tree.blocks[(at & !LEAF) as usize].any(&ray, t_min, t_max) {
+                        return true;
+                    }
+                } else {
+                    let node = &tree.nodes[at as usize];
+                    let mut m = node.enter(&boxes, t_min, t_max).0;
+                    while m != 0 {
+                        let i = m.trailing_zeros() as usize;
+                        m &= m - 1;
+                        stack[top] = (node.child[i], 0.0);
+                        top += 1;
+                    }
+                }
+            }
+            false
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use obvhs::aabb::Aabb;
+    use obvhs::bvh2::Bvh2;
+    use obvhs::bvh2::node::Bvh2Node;
+
+    use super::*;
+    use crate::bvh_build::collapse;
+
+    /// A row of `n` unit triangles along x, the k-th at x = k.
+    fn row(n: u32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+        let p = (0..n)
+            .flat_map(|k| {
+                let x = k as f32;
+                [
+                    Vec3::new(x, 0.0, 0.0),
+                    Vec3::new(x + 0.9, 0.0, 0.0),
+                    Vec3::new(x, 0.9, 0.0),
+                ]
+            })
+            .collect();
+        (p, (0..n).map(|k| [3 * k, 3 * k + 1, 3 * k + 2]).collect())
+    }
+
+    #[test]
+    fn a_binary_leaf_of_many_triangles_becomes_nodes_over_blocks() {
+        // obvhs's PLOC makes one triangle per leaf; a `Bvh2` may hold more in one.
+        for n in [5, 37, 200] {
+            let (p, t) = row(n);
+            let mut aabb = Aabb::empty();
+            for q in &p {
+                aabb.extend((*q).into());
+            }
+            let bvh2 = Bvh2 {
+                nodes: vec![Bvh2Node::new(aabb, n, 0)],
+                primitive_indices: (0..n).rev().collect(),
+                ..Default::default()
+            };
+            let bvh = Bvh::of_tree(collapse(&bvh2, &p, &t), t.len());
+            for k in 0..n {
+                let o = Vec3::new(k as f32 + 0.2, 0.2, 1.0);
+                let h = bvh
+                    .closest_hit(o, -Vec3::Z, 0.0, f32::INFINITY)
+                    .expect("hit");
+                assert_eq!(h.triangle, k, "{n} triangles");
+                assert!(bvh.any_hit(o, -Vec3::Z, 0.0, 2.0));
+            }
+            assert!(!bvh.any_hit(Vec3::new(0.95, 0.2, 1.0), -Vec3::Z, 0.0, 2.0));
+        }
+    }
+
+    #[test]
+    fn of_triangles_hit_at_the_same_distance_the_smallest_index_wins() {
+        // The same triangle three times, among others, in every order of the list.
+        let (mut p, t) = row(40);
+        p.extend([
+            Vec3::new(5.0, 0.0, 0.0),
+            Vec3::new(5.9, 0.0, 0.0),
+            Vec3::new(5.0, 0.9, 0.0),
+        ]);
+        let copy = [120, 121, 122];
+        for (at, want) in [(0, 0), (10, 5), (40, 5)] {
+            let mut tt = t.clone();
+            tt.insert(at, copy);
+            let bvh = Bvh::new(&p, &tt);
+            let h = bvh
+                .closest_hit(Vec3::new(5.2, 0.2, 1.0), -Vec3::Z, 0.0, f32::INFINITY)
+                .expect("hit");
+            assert_eq!(h.triangle, want, "copy inserted at {at}");
+        }
     }
 }

@@ -12,7 +12,10 @@
 //! | module | owns |
 //! |---|---|
 //! | [`triangle`] | the watertight ray/triangle test (Woop, Benthin, Wald 2013) |
-//! | [`bvh`] | [`Bvh`]: closest-hit and any-hit queries over a triangle list |
+//! | [`bvh`] | [`Bvh`]: closest-hit and any-hit queries over a triangle list, our traversal |
+//! | `bvh_build` | the build: obvhs's binary tree collapsed into wide nodes over triangle blocks |
+//! | `bvh_node` | the wide node and the conservative slab test on all its children at once |
+//! | `triangle_block` | four triangles laid out for the watertight test on all four at once |
 //! | [`camera`] | [`Camera`]: pinhole and orthographic, pixel samples, the [`subtrace_subdiv::View`] it is |
 //! | [`world`] | [`World`], [`RenderMesh`], [`Material`], [`Light`] |
 //! | [`traced`] | [`TracedWorld`]: the world's meshes in one BVH, local frame, closest hits as [`SurfaceHit`]s |
@@ -34,12 +37,15 @@
 #![warn(missing_docs)]
 
 pub mod bvh;
+mod bvh_build;
+mod bvh_node;
 pub mod camera;
 pub mod film;
 pub mod integrator;
 pub mod shading;
 pub mod traced;
 pub mod triangle;
+mod triangle_block;
 pub mod world;
 
 pub use bvh::{Bvh, Hit};

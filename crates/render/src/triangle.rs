@@ -15,12 +15,12 @@ pub struct PreparedRay {
     pub origin: Vec3,
     /// Direction (not necessarily unit).
     pub dir: Vec3,
-    kx: usize,
-    ky: usize,
-    kz: usize,
-    sx: f32,
-    sy: f32,
-    sz: f32,
+    pub(crate) kx: usize,
+    pub(crate) ky: usize,
+    pub(crate) kz: usize,
+    pub(crate) sx: f32,
+    pub(crate) sy: f32,
+    pub(crate) sz: f32,
 }
 
 /// Where a ray hits a triangle: `p = (1 − u − v) v0 + u v1 + v v2`.

@@ -63,6 +63,19 @@ fn random_unit(rng: &mut fx::Rng) -> Vec3 {
     }
 }
 
+/// The least `(t, triangle)` of every triangle the ray hits, by scanning them all.
+fn brute_force(ray: &PreparedRay, p: &[Vec3], triangles: &[[u32; 3]]) -> Option<(u32, f32)> {
+    let mut brute: Option<(u32, f32)> = None;
+    for (i, tri) in triangles.iter().enumerate() {
+        let [a, b, c] = tri.map(|k| p[k as usize]);
+        // Strictly nearer only: of equal distances the first (smallest index) stays.
+        if let Some(h) = ray.intersect(a, b, c, 0.0, brute.map_or(f32::INFINITY, |b| b.1)) {
+            brute = Some((i as u32, h.t));
+        }
+    }
+    brute
+}
+
 #[test]
 fn closest_hits_equal_a_brute_force_scan() {
     let mesh = load("bunny");
@@ -84,31 +97,13 @@ fn closest_hits_equal_a_brute_force_scan() {
         let dir = (target - origin).normalize();
         let got = bvh.closest_hit(origin, dir, 0.0, f32::INFINITY);
         let ray = PreparedRay::new(origin, dir);
-        let mut brute: Option<(u32, f32)> = None;
-        for (i, tri) in t.triangles.iter().enumerate() {
-            let [a, b, c] = tri.map(|k| p[k as usize]);
-            if let Some(h) = ray.intersect(a, b, c, 0.0, brute.map_or(f32::INFINITY, |b| b.1)) {
-                brute = Some((i as u32, h.t));
-            }
-        }
+        let brute = brute_force(&ray, &p, &t.triangles);
         match (got, brute) {
             (None, None) => {}
             (Some(g), Some((i, tb))) => {
                 hits += 1;
-                // The same distance; the same triangle unless two are hit at that distance.
-                assert!(
-                    (g.at.t - tb).abs() <= 1e-6 * tb.max(1.0),
-                    "t {} vs {}",
-                    g.at.t,
-                    tb
-                );
-                if g.triangle != i {
-                    let [a, b, c] = t.triangles[g.triangle as usize].map(|k| p[k as usize]);
-                    let h = ray
-                        .intersect(a, b, c, 0.0, f32::INFINITY)
-                        .expect("the BVH's triangle is hit");
-                    assert_eq!(h.t, tb);
-                }
+                // The least (t, triangle): the same triangle at the same distance, exactly.
+                assert_eq!((g.triangle, g.at.t), (i, tb));
                 assert!(
                     !bvh.any_hit(origin, dir, 0.0, g.at.t * 0.999) || g.at.t * 0.999 > tb,
                     "nothing nearer"
@@ -119,6 +114,29 @@ fn closest_hits_equal_a_brute_force_scan() {
         }
     }
     assert!(hits > 1000, "{hits} of 10^4 rays hit");
+}
+
+/// Rays aimed exactly at vertices of the tessellation, where boxes meet and an f32 slab
+/// test that is not conservative would skip the box of the triangle the watertight test
+/// hits: the BVH answers as the scan does, to the bit.
+#[test]
+fn rays_aimed_exactly_at_vertices_hit_as_a_brute_force_scan_does() {
+    let mesh = load("bunny");
+    let t = tessellate(&mesh, 3, Scheme::Loop);
+    let p = f32_positions(&t);
+    let bvh = Bvh::new(&p, &t.triangles);
+    let mut rng = fx::Rng::new(41);
+    for _ in 0..3000 {
+        let target = p[(rng.next_u64() % p.len() as u64) as usize];
+        let origin = target + 9.0 * random_unit(&mut rng);
+        let dir = target - origin;
+        let ray = PreparedRay::new(origin, dir);
+        let got = bvh
+            .closest_hit(origin, dir, 0.0, f32::INFINITY)
+            .map(|h| (h.triangle, h.at.t));
+        assert_eq!(got, brute_force(&ray, &p, &t.triangles), "ray at {target}");
+        assert_eq!(bvh.any_hit(origin, dir, 0.0, f32::INFINITY), got.is_some());
+    }
 }
 
 #[test]

@@ -1,0 +1,187 @@
+//! The BVH's wide node: the boxes of up to [`WIDTH`] children side by side (structure of
+//! arrays), and the ray's slab test against all of them at once, conservative in f32.
+
+use glam::Vec3;
+
+/// Children per node.
+pub(crate) const WIDTH: usize = 8;
+
+/// A child reference with this bit set is a leaf: the rest is a [`TriangleBlock`] index.
+/// Otherwise it is a node index.
+///
+/// [`TriangleBlock`]: crate::triangle_block::TriangleBlock
+pub(crate) const LEAF: u32 = 1 << 31;
+
+/// The reference of a lane with no child (its box is empty, so no ray enters it).
+pub(crate) const EMPTY: u32 = u32::MAX;
+
+/// `1 + 2γ₃` with `γ₃ = 3ε / (1 − 3ε)`, ε = 2⁻²⁴: scaling a box's exit distance by it makes
+/// the f32 slab test conservative (Pharr, Jakob, Humphreys, *pbrt*, 4th ed., §6.8.2), so a
+/// box is never missed where the exact test would enter it. Without it, a ray grazing a
+/// triangle's corner could skip the box that the watertight test would have hit.
+const EXIT_SCALE: f32 = 1.0 + 2.0 * (3.0 * f32::EPSILON / 2.0) / (1.0 - 3.0 * f32::EPSILON / 2.0);
+
+/// How far past the ray's `t_max` a box may begin and still be entered: `1 + 2⁻¹⁸`. The
+/// watertight test's distance of a hit on a box's face (a triangle's corner, say) and the
+/// slab test's distance to that face round differently; without the slack, a triangle hit
+/// at exactly the best distance so far could sit in a box whose entry rounds just past it,
+/// and the tie between the two would be settled by the order of the tree.
+pub(crate) const REACH: f32 = 1.0 + 1.0 / (1 << 18) as f32;
+
+/// Whether a child entered at `entry` may hold a hit at or before `t_max`.
+#[inline(always)]
+pub(crate) fn within_reach(entry: f32, t_max: f32) -> bool {
+    entry <= t_max * REACH
+}
+
+/// An inner node: the children's boxes and references.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
+pub(crate) struct WideNode {
+    /// `[min x, min y, min z, max x, max y, max z][child]`.
+    bounds: [[f32; WIDTH]; 6],
+    /// Each child: a node index, `LEAF | block`, or [`EMPTY`].
+    pub(crate) child: [u32; WIDTH],
+}
+
+impl Default for WideNode {
+    fn default() -> Self {
+        Self {
+            bounds: [
+                [f32::INFINITY; WIDTH],
+                [f32::INFINITY; WIDTH],
+                [f32::INFINITY; WIDTH],
+                [f32::NEG_INFINITY; WIDTH],
+                [f32::NEG_INFINITY; WIDTH],
+                [f32::NEG_INFINITY; WIDTH],
+            ],
+            child: [EMPTY; WIDTH],
+        }
+    }
+}
+
+impl WideNode {
+    /// Sets child `lane` to `child` with box `lo..hi`.
+    pub(crate) fn set(&mut self, lane: usize, child: u32, lo: Vec3, hi: Vec3) {
+        for axis in 0..3 {
+            self.bounds[axis][lane] = lo[axis];
+            self.bounds[3 + axis][lane] = hi[axis];
+        }
+        self.child[lane] = child;
+    }
+
+    /// The children whose boxes the ray enters after `t_min` and within reach of `t_max`
+    /// (see [`REACH`]): a bit mask, and each child's entry distance.
+    #[inline(always)]
+    pub(crate) fn enter(&self, r: &RayBoxes, t_min: f32, t_max: f32) -> (u32, [f32; WIDTH]) {
+        let [nx, ny, nz] = r.near;
+        let (bx0, by0, bz0) = (&self.bounds[nx], &self.bounds[ny], &self.bounds[nz]);
+        let (bx1, by1, bz1) = (
+            &self.bounds[far(nx)],
+            &self.bounds[far(ny)],
+            &self.bounds[far(nz)],
+        );
+        let mut entry = [0.0f32; WIDTH];
+        let mut mask = 0u32;
+        for i in 0..WIDTH {
+            let x0 = (bx0[i] - r.origin[0]) * r.inv[0];
+            let y0 = (by0[i] - r.origin[1]) * r.inv[1];
+            let z0 = (bz0[i] - r.origin[2]) * r.inv[2];
+            let x1 = (bx1[i] - r.origin[0]) * r.inv[0];
+            let y1 = (by1[i] - r.origin[1]) * r.inv[1];
+            let z1 = (bz1[i] - r.origin[2]) * r.inv[2];
+            // A NaN (`0 · ∞`: the ray runs in a slab's plane) is ignored, as if inside
+            // the slab: `max` and `min` take their second argument when the first is NaN.
+            let t0 = max(x0, max(y0, max(z0, t_min)));
+            let t1 = min(
+                min(x1, min(y1, min(z1, f32::INFINITY))) * EXIT_SCALE,
+                t_max * REACH,
+            );
+            entry[i] = t0;
+            mask |= u32::from(t0 <= t1) << i;
+        }
+        (mask, entry)
+    }
+}
+
+/// The far plane's row for a near plane's row.
+#[inline(always)]
+fn far(near: usize) -> usize {
+    if near >= 3 { near - 3 } else { near + 3 }
+}
+
+/// `a` if greater, else `b` (also when either is NaN: x86's `maxps`).
+#[inline(always)]
+fn max(a: f32, b: f32) -> f32 {
+    if a > b { a } else { b }
+}
+
+/// `a` if less, else `b` (also when either is NaN: x86's `minps`).
+#[inline(always)]
+fn min(a: f32, b: f32) -> f32 {
+    if a < b { a } else { b }
+}
+
+/// A ray prepared for slab tests: its origin, the inverse of its direction,
+/// and for each axis the row of the plane it enters a box through.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct RayBoxes {
+    origin: [f32; 3],
+    inv: [f32; 3],
+    near: [usize; 3],
+}
+
+impl RayBoxes {
+    /// Prepares `origin + t·dir`.
+    pub(crate) fn new(origin: Vec3, dir: Vec3) -> Self {
+        // A zero component gives an infinite inverse of its sign: the slab is then all or
+        // nothing, or NaN on its plane, which `enter` reads as inside.
+        let inv = dir.to_array().map(|d| 1.0 / d);
+        Self {
+            origin: origin.to_array(),
+            inv,
+            near: [0, 1, 2].map(|axis| if inv[axis] >= 0.0 { axis } else { axis + 3 }),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn enters_the_boxes_a_ray_crosses_and_no_others() {
+        let mut n = WideNode::default();
+        n.set(0, 7, Vec3::new(-1.0, -1.0, 2.0), Vec3::new(1.0, 1.0, 3.0));
+        n.set(1, 8, Vec3::new(5.0, 5.0, 2.0), Vec3::new(6.0, 6.0, 3.0));
+        n.set(2, 9, Vec3::new(-1.0, -1.0, -3.0), Vec3::new(1.0, 1.0, -2.0));
+        // Along +z from the origin: box 0 at t = 2, not box 1 (aside), box 2 (behind).
+        let r = RayBoxes::new(Vec3::ZERO, Vec3::Z);
+        let (mask, entry) = n.enter(&r, 0.0, f32::INFINITY);
+        assert_eq!(mask, 0b0001);
+        assert_eq!(entry[0], 2.0);
+        // Along −z with a negative zero in x: box 2.
+        let r = RayBoxes::new(Vec3::ZERO, Vec3::new(-0.0, 0.0, -1.0));
+        assert_eq!(n.enter(&r, 0.0, f32::INFINITY).0, 0b0100);
+        // t_max before the box: nothing.
+        let r = RayBoxes::new(Vec3::ZERO, Vec3::Z);
+        assert_eq!(n.enter(&r, 0.0, 1.5).0, 0);
+        // A ray in a box's face plane, along the face: entered (flat boxes too), on
+        // either face.
+        let mut f = WideNode::default();
+        f.set(0, 1, Vec3::new(0.0, 0.0, 1.0), Vec3::new(1.0, 1.0, 1.0));
+        f.set(1, 2, Vec3::new(0.0, 0.0, 1.0), Vec3::new(1.0, 1.0, 2.0));
+        for z in [1.0, 2.0] {
+            let r = RayBoxes::new(Vec3::new(0.5, -1.0, z), Vec3::Y);
+            let want = if z == 1.0 { 0b0011 } else { 0b0010 };
+            assert_eq!(f.enter(&r, 0.0, f32::INFINITY).0, want, "z = {z}");
+        }
+        // Touching a box's corner exactly, obliquely: entered.
+        let r = RayBoxes::new(Vec3::new(-1.0, -1.0, 0.0), Vec3::new(1.1, 1.3, 1.7));
+        let mut c = WideNode::default();
+        let corner = Vec3::new(-1.0, -1.0, 0.0) + 2.0 * Vec3::new(1.1, 1.3, 1.7);
+        c.set(0, 1, corner, corner + Vec3::ONE);
+        c.set(1, 2, corner - Vec3::ONE, corner);
+        assert_eq!(c.enter(&r, 0.0, f32::INFINITY).0, 0b0011);
+    }
+}

@@ -1,0 +1,259 @@
+//! Four triangles in one record, laid out for the watertight test on all four at once:
+//! the BVH's leaves. The test is [`PreparedRay::intersect`]'s, lane by lane, with the same
+//! operations in the same order, so every lane's answer is bit-identical to the scalar
+//! test's; the compiler runs the lanes in SIMD registers.
+
+use glam::Vec3;
+
+use crate::triangle::{PreparedRay, TriangleHit};
+
+/// Triangles per block.
+pub(crate) const LANES: usize = 4;
+
+/// Up to [`LANES`] triangles: corner, axis, lane. Lanes past the block's own triangles
+/// repeat its last one, so they can only give the same answer again.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(16))]
+pub(crate) struct TriangleBlock {
+    v: [[[f32; LANES]; 3]; 3],
+    /// Each lane's triangle: its index in the list the BVH was built from.
+    id: [u32; LANES],
+}
+
+/// The nearest hit found so far, ordered by `(t, triangle)`: a triangle hit at the same
+/// distance as the best one replaces it only if its index is smaller, so the answer does
+/// not depend on the order the BVH visits its leaves in.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Nearest {
+    /// The distance to beat (the ray's `t_max` until something is hit).
+    pub(crate) t: f32,
+    /// The triangle; `0` until something is hit, so that nothing at `t_max` is taken.
+    pub(crate) triangle: u32,
+    /// The hit, if any.
+    pub(crate) hit: Option<TriangleHit>,
+}
+
+impl Nearest {
+    /// Nothing found yet on a ray that ends at `t_max` (exclusive).
+    pub(crate) fn new(t_max: f32) -> Self {
+        Self {
+            t: t_max,
+            triangle: 0,
+            hit: None,
+        }
+    }
+
+    #[inline]
+    fn offer(&mut self, triangle: u32, h: TriangleHit) {
+        if h.t < self.t || (h.t == self.t && triangle < self.triangle) {
+            *self = Self {
+                t: h.t,
+                triangle,
+                hit: Some(h),
+            };
+        }
+    }
+}
+
+/// The edge functions and the scaled distance of a ray against every lane.
+struct Lanes {
+    u: [f32; LANES],
+    v: [f32; LANES],
+    w: [f32; LANES],
+    t_scaled: [f32; LANES],
+}
+
+impl TriangleBlock {
+    /// The block of `tris` (one to [`LANES`] of them), each with its index.
+    ///
+    /// # Panics
+    ///
+    /// If `tris` is empty or longer than [`LANES`].
+    pub(crate) fn new(tris: &[([Vec3; 3], u32)]) -> Self {
+        assert!(
+            !tris.is_empty() && tris.len() <= LANES,
+            "1 to {LANES} triangles"
+        );
+        let mut b = Self {
+            v: [[[0.0; LANES]; 3]; 3],
+            id: [0; LANES],
+        };
+        for lane in 0..LANES {
+            let (corners, id) = tris[lane.min(tris.len() - 1)];
+            for (k, c) in corners.iter().enumerate() {
+                for axis in 0..3 {
+                    b.v[k][axis][lane] = c[axis];
+                }
+            }
+            b.id[lane] = id;
+        }
+        b
+    }
+
+    /// The corners of the triangle in `lane`.
+    pub(crate) fn corners(&self, lane: usize) -> [Vec3; 3] {
+        std::array::from_fn(|k| {
+            Vec3::new(self.v[k][0][lane], self.v[k][1][lane], self.v[k][2][lane])
+        })
+    }
+
+    /// The edge functions of every lane, as [`PreparedRay::intersect`] computes them.
+    #[inline(always)]
+    fn lanes(&self, r: &PreparedRay) -> Lanes {
+        let (kx, ky, kz) = (r.kx, r.ky, r.kz);
+        let (ox, oy, oz) = (r.origin[kx], r.origin[ky], r.origin[kz]);
+        let sheared = |k: usize| {
+            let (x, y, z) = (&self.v[k][kx], &self.v[k][ky], &self.v[k][kz]);
+            let mut sx = [0.0; LANES];
+            let mut sy = [0.0; LANES];
+            let mut sz = [0.0; LANES];
+            for i in 0..LANES {
+                let (ax, ay, az) = (x[i] - ox, y[i] - oy, z[i] - oz);
+                sx[i] = ax - r.sx * az;
+                sy[i] = ay - r.sy * az;
+                sz[i] = r.sz * az;
+            }
+            (sx, sy, sz)
+        };
+        let (ax, ay, az) = sheared(0);
+        let (bx, by, bz) = sheared(1);
+        let (cx, cy, cz) = sheared(2);
+        let mut l = Lanes {
+            u: [0.0; LANES],
+            v: [0.0; LANES],
+            w: [0.0; LANES],
+            t_scaled: [0.0; LANES],
+        };
+        for i in 0..LANES {
+            l.u[i] = cx[i] * by[i] - cy[i] * bx[i];
+            l.v[i] = ax[i] * cy[i] - ay[i] * cx[i];
+            l.w[i] = bx[i] * ay[i] - by[i] * ax[i];
+            l.t_scaled[i] = l.u[i] * az[i] + l.v[i] * bz[i] + l.w[i] * cz[i];
+        }
+        l
+    }
+
+    /// Offers every lane's hit with `t > t_min` to `nearest`.
+    #[inline]
+    pub(crate) fn nearest(&self, r: &PreparedRay, t_min: f32, nearest: &mut Nearest) {
+        let l = self.lanes(r);
+        let mut t = [0.0f32; LANES];
+        let mut inv = [0.0f32; LANES];
+        let mut hit = [false; LANES];
+        let mut exact = [false; LANES];
+        for i in 0..LANES {
+            let (u, v, w) = (l.u[i], l.v[i], l.w[i]);
+            exact[i] = u == 0.0 || v == 0.0 || w == 0.0;
+            let outside = (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0);
+            let det = u + v + w;
+            inv[i] = 1.0 / det;
+            t[i] = l.t_scaled[i] * inv[i];
+            hit[i] = !outside && det != 0.0 && t[i] > t_min && t[i] <= nearest.t;
+        }
+        for i in 0..LANES {
+            if exact[i] {
+                // An edge function is exactly zero: the scalar test recomputes it in f64.
+                let [a, b, c] = self.corners(i);
+                if let Some(h) = r.intersect(a, b, c, t_min, f32::INFINITY) {
+                    nearest.offer(self.id[i], h);
+                }
+            } else if hit[i] {
+                nearest.offer(
+                    self.id[i],
+                    TriangleHit {
+                        t: t[i],
+                        u: l.v[i] * inv[i],
+                        v: l.w[i] * inv[i],
+                    },
+                );
+            }
+        }
+    }
+
+    /// Whether any lane is hit with `t` in `(t_min, t_max)`.
+    #[inline]
+    pub(crate) fn any(&self, r: &PreparedRay, t_min: f32, t_max: f32) -> bool {
+        let l = self.lanes(r);
+        let mut found = false;
+        for i in 0..LANES {
+            let (u, v, w) = (l.u[i], l.v[i], l.w[i]);
+            if u == 0.0 || v == 0.0 || w == 0.0 {
+                let [a, b, c] = self.corners(i);
+                found |= r.intersect(a, b, c, t_min, t_max).is_some();
+                continue;
+            }
+            let outside = (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0);
+            let det = u + v + w;
+            let t = l.t_scaled[i] * (1.0 / det);
+            found |= !outside && det != 0.0 && t > t_min && t < t_max;
+        }
+        found
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every lane's answer equals the scalar test's, bit for bit, on random triangles and
+    /// rays, including rays through shared corners (exact zeros) and degenerate triangles.
+    #[test]
+    fn every_lane_answers_as_the_scalar_test_does() {
+        let mut s = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
+        };
+        let mut hits = 0;
+        for case in 0..20_000 {
+            let mut tris: Vec<([Vec3; 3], u32)> = (0..1 + case % LANES)
+                .map(|k| {
+                    let c = [(); 3].map(|_| Vec3::new(next(), next(), next()));
+                    (c, (case * 7 + k) as u32 % 13)
+                })
+                .collect();
+            if case % 5 == 0 {
+                // A degenerate triangle (two equal corners).
+                tris[0].0[1] = tris[0].0[0];
+            }
+            let block = TriangleBlock::new(&tris);
+            let origin = Vec3::new(next(), next(), next()) * 3.0;
+            // Aim at a corner now and then: an edge function comes out exactly zero.
+            let target = if case % 3 == 0 {
+                tris[tris.len() - 1].0[case % 3]
+            } else {
+                Vec3::new(next(), next(), next()) * 0.5
+            };
+            let r = PreparedRay::new(origin, target - origin);
+            let t_max = if case % 4 == 0 { 0.7 } else { f32::INFINITY };
+            let mut want = Nearest::new(t_max);
+            let mut any = false;
+            for &(c, id) in &tris {
+                if let Some(h) = r.intersect(c[0], c[1], c[2], 0.0, t_max) {
+                    want.offer(id, h);
+                    any = true;
+                }
+            }
+            let mut got = Nearest::new(t_max);
+            block.nearest(&r, 0.0, &mut got);
+            assert_eq!(
+                (
+                    got.t.to_bits(),
+                    got.triangle,
+                    got.hit.map(|h| (h.u.to_bits(), h.v.to_bits()))
+                ),
+                (
+                    want.t.to_bits(),
+                    want.triangle,
+                    want.hit.map(|h| (h.u.to_bits(), h.v.to_bits()))
+                ),
+                "case {case}"
+            );
+            assert_eq!(block.any(&r, 0.0, t_max), any, "case {case}");
+            hits += usize::from(any);
+        }
+        assert!(hits > 3000, "{hits} of 20000 cases hit");
+    }
+}
