@@ -68,12 +68,12 @@ impl Bvh {
         self.len == 0
     }
 
-    /// Runs `f` with a stack deep enough for this tree: every inner node on a path pushes
-    /// at most `WIDTH − 1` entries.
+    /// Runs `f` with a stack deep enough for this tree: every inner node on a path leaves
+    /// at most `WIDTH − 1` entries, and the last writes `WIDTH` before it takes one.
     fn with_stack<R>(tree: &WideTree, f: impl FnOnce(&mut [Entry]) -> R) -> R {
         STACK.with(|s| {
             let mut s = s.borrow_mut();
-            let need = tree.depth * (WIDTH - 1) + 1;
+            let need = tree.depth * (WIDTH - 1) + WIDTH + 1;
             if s.len() < need {
                 s.resize(need, (EMPTY, 0.0));
             }
@@ -98,25 +98,19 @@ impl Bvh {
                     let node = &tree.nodes[at as usize];
                     let (mask, entry) = node.enter(&boxes, t_min, nearest.t);
                     if mask != 0 {
-                        // Push the entered children farthest first; go on with the nearest.
-                        let mut order = [(0u32, 0.0f32); WIDTH];
-                        let mut k = 0;
-                        let mut m = mask;
-                        while m != 0 {
-                            let i = m.trailing_zeros() as usize;
-                            m &= m - 1;
-                            let e = (node.child[i], entry[i]);
-                            let mut j = k;
-                            while j > 0 && order[j - 1].1 < e.1 {
-                                order[j] = order[j - 1];
-                                j -= 1;
-                            }
-                            order[j] = e;
-                            k += 1;
+                        if mask & (mask - 1) == 0 {
+                            at = node.child[mask.trailing_zeros() as usize];
+                            continue;
                         }
-                        stack[top..top + k - 1].copy_from_slice(&order[..k - 1]);
-                        top += k - 1;
-                        at = order[k - 1].0;
+                        // The entered children onto the stack farthest first (by the
+                        // octant's order), without branches; on with the nearest.
+                        for j in (0..WIDTH).rev() {
+                            let i = node.nth(boxes.octant, j);
+                            stack[top] = (node.child[i], entry[i]);
+                            top += ((mask >> i) & 1) as usize;
+                        }
+                        top -= 1;
+                        at = stack[top].0;
                         continue;
                     }
                 }

@@ -129,6 +129,9 @@ impl<'a> Collapse<'a> {
                 }
             }
         }
+        for node in &mut self.tree.nodes {
+            node.order_children();
+        }
         self.tree
     }
 

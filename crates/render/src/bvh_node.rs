@@ -42,6 +42,9 @@ pub(crate) struct WideNode {
     bounds: [[f32; WIDTH]; 6],
     /// Each child: a node index, `LEAF | block`, or [`EMPTY`].
     pub(crate) child: [u32; WIDTH],
+    /// For each ray octant ([`RayBoxes::octant`]), the children nearest first by their
+    /// centres along the octant's diagonal: the `j`-th is lane `(order >> 3j) & 7`.
+    order: [u32; 8],
 }
 
 impl Default for WideNode {
@@ -56,6 +59,7 @@ impl Default for WideNode {
                 [f32::NEG_INFINITY; WIDTH],
             ],
             child: [EMPTY; WIDTH],
+            order: [0; 8],
         }
     }
 }
@@ -68,6 +72,36 @@ impl WideNode {
             self.bounds[3 + axis][lane] = hi[axis];
         }
         self.child[lane] = child;
+    }
+
+    /// Fills the children's order for every octant, once all children are set.
+    pub(crate) fn order_children(&mut self) {
+        for octant in 0..8 {
+            let key = |lane: usize| {
+                if self.child[lane] == EMPTY {
+                    return f32::INFINITY;
+                }
+                (0..3)
+                    .map(|axis| {
+                        let c = self.bounds[axis][lane] + self.bounds[3 + axis][lane];
+                        if octant >> axis & 1 == 0 { c } else { -c }
+                    })
+                    .sum()
+            };
+            let mut lanes: [usize; WIDTH] = std::array::from_fn(|i| i);
+            lanes.sort_by(|a, b| key(*a).total_cmp(&key(*b)));
+            self.order[octant] = lanes
+                .iter()
+                .enumerate()
+                .map(|(j, &lane)| (lane as u32) << (3 * j))
+                .sum();
+        }
+    }
+
+    /// Lane of the `j`-th child, nearest first, for rays of `octant`.
+    #[inline(always)]
+    pub(crate) fn nth(&self, octant: usize, j: usize) -> usize {
+        (self.order[octant] >> (3 * j) & 7) as usize
     }
 
     /// The children whose boxes the ray enters after `t_min` and within reach of `t_max`
@@ -129,6 +163,8 @@ pub(crate) struct RayBoxes {
     origin: [f32; 3],
     inv: [f32; 3],
     near: [usize; 3],
+    /// The direction's octant: bit `a` set where its component on axis `a` is negative.
+    pub(crate) octant: usize,
 }
 
 impl RayBoxes {
@@ -141,6 +177,9 @@ impl RayBoxes {
             origin: origin.to_array(),
             inv,
             near: [0, 1, 2].map(|axis| if inv[axis] >= 0.0 { axis } else { axis + 3 }),
+            octant: (0..3)
+                .map(|axis| usize::from(inv[axis] < 0.0) << axis)
+                .sum(),
         }
     }
 }
@@ -148,6 +187,33 @@ impl RayBoxes {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn children_are_ordered_nearest_first_for_every_octant() {
+        let mut n = WideNode::default();
+        // Five unit boxes along the diagonal, set in a scrambled order; three lanes empty.
+        for (lane, k) in [3, 0, 4, 1, 2].into_iter().enumerate() {
+            let lo = Vec3::splat(k as f32 * 2.0);
+            n.set(lane, 10 + k, lo, lo + Vec3::ONE);
+        }
+        n.order_children();
+        for octant in 0..8 {
+            let lanes: Vec<usize> = (0..WIDTH).map(|j| n.nth(octant, j)).collect();
+            let mut sorted = lanes.clone();
+            sorted.sort();
+            assert_eq!(sorted, (0..WIDTH).collect::<Vec<_>>(), "a permutation");
+            let got: Vec<u32> = lanes[..5].iter().map(|&l| n.child[l]).collect();
+            match octant {
+                0 => assert_eq!(got, [10, 11, 12, 13, 14]),
+                7 => assert_eq!(got, [14, 13, 12, 11, 10]),
+                _ => {}
+            }
+            assert!(
+                lanes[5..].iter().all(|&l| n.child[l] == EMPTY),
+                "empty lanes last"
+            );
+        }
+    }
 
     #[test]
     fn enters_the_boxes_a_ray_crosses_and_no_others() {

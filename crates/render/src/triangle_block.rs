@@ -55,6 +55,9 @@ impl Nearest {
     }
 }
 
+/// A corner of every lane in the ray's sheared frame: x, y, and z scaled.
+type Sheared = ([f32; LANES], [f32; LANES], [f32; LANES]);
+
 /// The edge functions and the scaled distance of a ray against every lane.
 struct Lanes {
     u: [f32; LANES],
@@ -97,27 +100,29 @@ impl TriangleBlock {
         })
     }
 
+    /// Corner `k` of every lane relative to the ray's origin, sheared and scaled.
+    #[inline(always)]
+    fn sheared(&self, r: &PreparedRay, k: usize) -> Sheared {
+        let (x, y, z) = (&self.v[k][r.kx], &self.v[k][r.ky], &self.v[k][r.kz]);
+        let (ox, oy, oz) = (r.origin[r.kx], r.origin[r.ky], r.origin[r.kz]);
+        let mut sx = [0.0; LANES];
+        let mut sy = [0.0; LANES];
+        let mut sz = [0.0; LANES];
+        for i in 0..LANES {
+            let (ax, ay, az) = (x[i] - ox, y[i] - oy, z[i] - oz);
+            sx[i] = ax - r.sx * az;
+            sy[i] = ay - r.sy * az;
+            sz[i] = r.sz * az;
+        }
+        (sx, sy, sz)
+    }
+
     /// The edge functions of every lane, as [`PreparedRay::intersect`] computes them.
     #[inline(always)]
     fn lanes(&self, r: &PreparedRay) -> Lanes {
-        let (kx, ky, kz) = (r.kx, r.ky, r.kz);
-        let (ox, oy, oz) = (r.origin[kx], r.origin[ky], r.origin[kz]);
-        let sheared = |k: usize| {
-            let (x, y, z) = (&self.v[k][kx], &self.v[k][ky], &self.v[k][kz]);
-            let mut sx = [0.0; LANES];
-            let mut sy = [0.0; LANES];
-            let mut sz = [0.0; LANES];
-            for i in 0..LANES {
-                let (ax, ay, az) = (x[i] - ox, y[i] - oy, z[i] - oz);
-                sx[i] = ax - r.sx * az;
-                sy[i] = ay - r.sy * az;
-                sz[i] = r.sz * az;
-            }
-            (sx, sy, sz)
-        };
-        let (ax, ay, az) = sheared(0);
-        let (bx, by, bz) = sheared(1);
-        let (cx, cy, cz) = sheared(2);
+        let (ax, ay, az) = self.sheared(r, 0);
+        let (bx, by, bz) = self.sheared(r, 1);
+        let (cx, cy, cz) = self.sheared(r, 2);
         let mut l = Lanes {
             u: [0.0; LANES],
             v: [0.0; LANES],
@@ -139,34 +144,40 @@ impl TriangleBlock {
         let l = self.lanes(r);
         let mut t = [0.0f32; LANES];
         let mut inv = [0.0f32; LANES];
-        let mut hit = [false; LANES];
-        let mut exact = [false; LANES];
+        let mut hit = 0u32;
+        let mut exact = 0u32;
         for i in 0..LANES {
+            // `|` and `&`, not `||` and `&&`: no branches, so the lanes run in SIMD.
             let (u, v, w) = (l.u[i], l.v[i], l.w[i]);
-            exact[i] = u == 0.0 || v == 0.0 || w == 0.0;
-            let outside = (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0);
+            let outside = ((u < 0.0) | (v < 0.0) | (w < 0.0)) & ((u > 0.0) | (v > 0.0) | (w > 0.0));
             let det = u + v + w;
             inv[i] = 1.0 / det;
             t[i] = l.t_scaled[i] * inv[i];
-            hit[i] = !outside && det != 0.0 && t[i] > t_min && t[i] <= nearest.t;
+            exact |= u32::from((u == 0.0) | (v == 0.0) | (w == 0.0)) << i;
+            hit |= u32::from(!outside & (det != 0.0) & (t[i] > t_min) & (t[i] <= nearest.t)) << i;
         }
-        for i in 0..LANES {
-            if exact[i] {
-                // An edge function is exactly zero: the scalar test recomputes it in f64.
-                let [a, b, c] = self.corners(i);
-                if let Some(h) = r.intersect(a, b, c, t_min, f32::INFINITY) {
-                    nearest.offer(self.id[i], h);
-                }
-            } else if hit[i] {
-                nearest.offer(
-                    self.id[i],
-                    TriangleHit {
-                        t: t[i],
-                        u: l.v[i] * inv[i],
-                        v: l.w[i] * inv[i],
-                    },
-                );
+        // An edge function exactly zero: the scalar test recomputes the lane in f64.
+        let mut m = exact;
+        while m != 0 {
+            let i = m.trailing_zeros() as usize;
+            m &= m - 1;
+            let [a, b, c] = self.corners(i);
+            if let Some(h) = r.intersect(a, b, c, t_min, f32::INFINITY) {
+                nearest.offer(self.id[i], h);
             }
+        }
+        let mut m = hit & !exact;
+        while m != 0 {
+            let i = m.trailing_zeros() as usize;
+            m &= m - 1;
+            nearest.offer(
+                self.id[i],
+                TriangleHit {
+                    t: t[i],
+                    u: l.v[i] * inv[i],
+                    v: l.w[i] * inv[i],
+                },
+            );
         }
     }
 
@@ -174,20 +185,29 @@ impl TriangleBlock {
     #[inline]
     pub(crate) fn any(&self, r: &PreparedRay, t_min: f32, t_max: f32) -> bool {
         let l = self.lanes(r);
-        let mut found = false;
+        let mut found = 0u32;
+        let mut exact = 0u32;
         for i in 0..LANES {
             let (u, v, w) = (l.u[i], l.v[i], l.w[i]);
-            if u == 0.0 || v == 0.0 || w == 0.0 {
-                let [a, b, c] = self.corners(i);
-                found |= r.intersect(a, b, c, t_min, t_max).is_some();
-                continue;
-            }
-            let outside = (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0);
+            let outside = ((u < 0.0) | (v < 0.0) | (w < 0.0)) & ((u > 0.0) | (v > 0.0) | (w > 0.0));
             let det = u + v + w;
             let t = l.t_scaled[i] * (1.0 / det);
-            found |= !outside && det != 0.0 && t > t_min && t < t_max;
+            exact |= u32::from((u == 0.0) | (v == 0.0) | (w == 0.0)) << i;
+            found |= u32::from(!outside & (det != 0.0) & (t > t_min) & (t < t_max)) << i;
         }
-        found
+        if found & !exact != 0 {
+            return true;
+        }
+        let mut m = exact;
+        while m != 0 {
+            let i = m.trailing_zeros() as usize;
+            m &= m - 1;
+            let [a, b, c] = self.corners(i);
+            if r.intersect(a, b, c, t_min, t_max).is_some() {
+                return true;
+            }
+        }
+        false
     }
 }
 
