@@ -69,7 +69,8 @@ pub struct Rendered {
     pub film: Film,
     /// The statistics (write time still zero).
     pub stats: RenderStats,
-    /// The tessellations of the subdivided objects (for `--save-tessellation`).
+    /// The tessellations of the subdivided objects, if the run was asked to keep them (for
+    /// `--save-tessellation`).
     pub tessellations: Vec<Tessellation>,
 }
 
@@ -407,13 +408,15 @@ pub fn subdivide_scene(scene: &Scene, progress: &Progress) -> Result<Subdivided,
     })
 }
 
-/// Runs a scene, with phase progress on a terminal.
+/// Runs a scene, with phase progress on a terminal. The subdivided objects' tessellations
+/// are returned only if `keep_tessellations` (for `--save-tessellation`); otherwise they
+/// are dropped before the BVH is built, which lowers the render's peak memory.
 ///
 /// # Errors
 ///
 /// Bad input (meshes, camera, a uniform level over the memory budget) or failures.
-pub fn run(scene: &Scene) -> Result<Rendered, CliError> {
-    run_with(scene, &Progress::on_terminal())
+pub fn run(scene: &Scene, keep_tessellations: bool) -> Result<Rendered, CliError> {
+    run_with(scene, &Progress::on_terminal(), keep_tessellations)
 }
 
 /// Runs a scene, showing its phases on `progress`.
@@ -421,7 +424,11 @@ pub fn run(scene: &Scene) -> Result<Rendered, CliError> {
 /// # Errors
 ///
 /// As [`run`].
-pub fn run_with(scene: &Scene, progress: &Progress) -> Result<Rendered, CliError> {
+pub fn run_with(
+    scene: &Scene,
+    progress: &Progress,
+    keep_tessellations: bool,
+) -> Result<Rendered, CliError> {
     let cfg = &scene.config;
     let Subdivided {
         camera,
@@ -432,14 +439,20 @@ pub fn run_with(scene: &Scene, progress: &Progress) -> Result<Rendered, CliError
         mut times,
     } = subdivide_scene(scene, progress)?;
     let world = world_of(scene, &tessellations, &plans);
+    // Plain objects are not subdivided: only subdivided tessellations are kept, and only
+    // if asked for (the world holds its own f32 copy of every triangle).
+    let tessellations: Vec<Tessellation> = if keep_tessellations {
+        tessellations
+            .into_iter()
+            .zip(&plans)
+            .filter(|(_, p)| **p != Plan::Plain)
+            .map(|(t, _)| t)
+            .collect()
+    } else {
+        drop(tessellations);
+        Vec::new()
+    };
     let film = trace(world, &camera, &mut times, progress);
-    // Plain objects are not subdivided: only subdivided tessellations are kept.
-    let tessellations = tessellations
-        .into_iter()
-        .zip(&plans)
-        .filter(|(_, p)| **p != Plan::Plain)
-        .map(|(t, _)| t)
-        .collect();
     let covered = film.pixels.iter().filter(|p| p.mesh.is_some()).count();
     let triangles: usize = objects.iter().map(|o| o.triangles).sum();
     let stats = RenderStats {

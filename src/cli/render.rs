@@ -104,7 +104,7 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
     for extra in [&args.stats, &args.save_tessellation].into_iter().flatten() {
         check_output(extra, &inputs, true).map_err(CliError::bad_input)?;
     }
-    let mut rendered = job::run(&scene)?;
+    let mut rendered = job::run(&scene, args.save_tessellation.is_some())?;
     let t = Instant::now();
     job::write_outputs(&rendered.film, &out, &layers).map_err(CliError::failure)?;
     if let Some(p) = &args.save_tessellation {

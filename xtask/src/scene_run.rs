@@ -105,7 +105,7 @@ pub struct SceneResult {
 pub fn render(scene: &Scene) -> anyhow::Result<(RenderStats, Film, u64)> {
     stats::reset_peak_memory();
     let mark = crate::heap_peak::mark();
-    let r = job::run(scene).map_err(|e| e.error)?;
+    let r = job::run(scene, false).map_err(|e| e.error)?;
     Ok((r.stats, r.film, mark.peak_above()))
 }
 

@@ -175,7 +175,8 @@ mod tests {
     use obvhs::bvh2::node::Bvh2Node;
 
     use super::*;
-    use crate::bvh_build::collapse;
+    use crate::bvh_build::{build_grouped_from, collapse};
+    use crate::triangle::PreparedRay;
 
     /// A row of `n` unit triangles along x, the k-th at x = k.
     fn row(n: u32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
@@ -216,6 +217,63 @@ mod tests {
                 assert!(bvh.any_hit(o, -Vec3::Z, 0.0, 2.0));
             }
             assert!(!bvh.any_hit(Vec3::new(0.95, 0.2, 1.0), -Vec3::Z, 0.0, 2.0));
+        }
+    }
+
+    /// A seeded soup of small triangles in the unit cube, and rays through it.
+    fn soup(n: usize) -> (Vec<Vec3>, Vec<[u32; 3]>, Vec<(Vec3, Vec3)>) {
+        let mut s = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let mut p = Vec::new();
+        for _ in 0..n {
+            let c = Vec3::new(next(), next(), next());
+            for _ in 0..3 {
+                p.push(c + 0.05 * Vec3::new(next() - 0.5, next() - 0.5, next() - 0.5));
+            }
+        }
+        let t = (0..n as u32)
+            .map(|k| [3 * k, 3 * k + 1, 3 * k + 2])
+            .collect();
+        let rays = (0..3000)
+            .map(|_| {
+                let o = Vec3::new(next(), next(), next()) * 3.0 - Vec3::ONE;
+                (o, Vec3::new(next(), next(), next()) - o)
+            })
+            .collect();
+        (p, t, rays)
+    }
+
+    #[test]
+    fn a_tree_built_in_groups_answers_as_a_brute_force_scan() {
+        let (p, t, rays) = soup(3000);
+        for grouped_from in [1, usize::MAX] {
+            let bvh = Bvh::of_tree(build_grouped_from(&p, &t, grouped_from), t.len());
+            let mut hits = 0;
+            for &(o, d) in &rays {
+                let r = PreparedRay::new(o, d);
+                let mut want: Option<(u32, f32)> = None;
+                for (i, tri) in t.iter().enumerate() {
+                    let [a, b, c] = tri.map(|k| p[k as usize]);
+                    let limit = want.map_or(f32::INFINITY, |w| w.1);
+                    if let Some(h) = r.intersect(a, b, c, 0.0, limit) {
+                        want = Some((i as u32, h.t));
+                    }
+                }
+                let got = bvh.closest_hit(o, d, 0.0, f32::INFINITY);
+                assert_eq!(
+                    got.map(|h| (h.triangle, h.at.t)),
+                    want,
+                    "grouped from {grouped_from}"
+                );
+                assert_eq!(bvh.any_hit(o, d, 0.0, f32::INFINITY), want.is_some());
+                hits += usize::from(want.is_some());
+            }
+            assert!(hits > 1000, "{hits} of 3000 rays hit");
         }
     }
 

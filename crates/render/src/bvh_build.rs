@@ -1,13 +1,16 @@
 //! The BVH's build: obvhs's binary tree (PLOC, then reinsertion, its "medium" preset),
 //! collapsed into [`WideNode`]s over [`TriangleBlock`]s. The collapse opens, in each node,
 //! the child with the largest surface area until the node is full; a subtree of at most
-//! [`LANES`] triangles becomes one block.
+//! [`LANES`] triangles becomes one block. Large lists are built in [`WIDTH`] groups, cut
+//! by median splits, one after the other under one root: PLOC's buffers (about 200 bytes
+//! a triangle) then hold one group at a time.
 
 use glam::{Vec3, Vec3A};
+use obvhs::aabb::Aabb;
 use obvhs::bvh2::Bvh2;
 use obvhs::bvh2::reinsertion::ReinsertionOptimizer;
 use obvhs::ploc::{PlocBuilder, PlocSearchDistance, SortPrecision};
-use obvhs::triangle::Triangle;
+use rayon::prelude::*;
 
 use crate::bvh_node::{LEAF, WIDTH, WideNode};
 use crate::triangle_block::{LANES, TriangleBlock};
@@ -25,30 +28,116 @@ pub(crate) struct WideTree {
     pub(crate) depth: usize,
 }
 
+/// Lists of at least this many triangles are built in groups.
+const GROUPED_FROM: usize = 1 << 18;
+
 /// Builds the tree of `triangles` over `positions`; `triangles` must not be empty.
 pub(crate) fn build(positions: &[Vec3], triangles: &[[u32; 3]]) -> WideTree {
-    let prims: Vec<Triangle> = triangles
-        .iter()
-        .map(|t| {
-            let [v0, v1, v2] = t.map(|i| Vec3A::from(positions[i as usize]));
-            Triangle { v0, v1, v2 }
-        })
-        .collect();
-    let mut bvh2 = PlocBuilder::with_capacity(prims.len()).build(
+    build_grouped_from(positions, triangles, GROUPED_FROM)
+}
+
+/// [`build`], in groups if there are at least `grouped_from` triangles.
+pub(crate) fn build_grouped_from(
+    positions: &[Vec3],
+    triangles: &[[u32; 3]],
+    grouped_from: usize,
+) -> WideTree {
+    let mut tree = WideTree {
+        nodes: Vec::with_capacity(triangles.len() / (2 * WIDTH)),
+        blocks: Vec::with_capacity(triangles.len().div_ceil(LANES) * 4 / 3),
+        root: 0,
+        depth: 0,
+    };
+    let bounds = |i: u32| {
+        let [a, b, c] = triangles[i as usize].map(|k| Vec3A::from(positions[k as usize]));
+        Aabb::new(a.min(b).min(c), a.max(b).max(c))
+    };
+    let mut bvh2 = Bvh2::default();
+    if triangles.len() < grouped_from.max(WIDTH) {
+        let all: Vec<u32> = (0..triangles.len() as u32).collect();
+        binary_tree(&mut bvh2, &all, &bounds);
+        tree.root = Collapse::new(&bvh2, &all, positions, triangles, &mut tree).run(1);
+    } else {
+        let mut top = WideNode::default();
+        for (lane, part) in median_groups(triangles.len(), &bounds).iter().enumerate() {
+            binary_tree(&mut bvh2, part, &bounds);
+            let child = Collapse::new(&bvh2, part, positions, triangles, &mut tree).run(2);
+            let b = bvh2.nodes[0].aabb();
+            top.set(lane, child, b.min.into(), b.max.into());
+        }
+        tree.root = tree.nodes.len() as u32;
+        tree.nodes.push(top);
+        tree.depth = tree.depth.max(1);
+    }
+    for node in &mut tree.nodes {
+        node.order_children();
+    }
+    tree
+}
+
+/// Makes `bvh2` obvhs's binary tree over the triangles `ids` (its primitive `k` is
+/// `ids[k]`). Only the boxes go in (32 bytes a triangle), dropped as soon as PLOC is done.
+fn binary_tree(bvh2: &mut Bvh2, ids: &[u32], bounds: &(impl Fn(u32) -> Aabb + Sync)) {
+    let aabbs: Vec<Aabb> = ids.par_iter().map(|&i| bounds(i)).collect();
+    PlocBuilder::new().build_with_bvh(
+        bvh2,
         PlocSearchDistance::Medium,
-        &prims,
-        (0..prims.len() as u32).collect(),
+        &aabbs,
+        (0..ids.len() as u32).collect(),
         SortPrecision::U64,
         3,
     );
-    ReinsertionOptimizer::default().run(&mut bvh2, 0.05, None);
-    drop(prims);
-    collapse(&bvh2, positions, triangles)
+    drop(aabbs);
+    ReinsertionOptimizer::default().run(bvh2, 0.05, None);
 }
 
-/// The wide tree of binary tree `bvh2` over `triangles`.
+/// The triangles `0..n` cut into [`WIDTH`] groups by three rounds of median splits of
+/// their boxes' centres, each along the longest axis of the part being split.
+fn median_groups(n: usize, bounds: &(impl Fn(u32) -> Aabb + Sync)) -> Vec<Vec<u32>> {
+    let centres: Vec<Vec3A> = (0..n as u32)
+        .into_par_iter()
+        .map(|i| bounds(i).center())
+        .collect();
+    let mut parts = vec![(0..n as u32).collect::<Vec<u32>>()];
+    while parts.len() < WIDTH {
+        parts = parts
+            .into_iter()
+            .flat_map(|mut part| {
+                let (lo, hi) = part
+                    .iter()
+                    .fold((Vec3A::INFINITY, Vec3A::NEG_INFINITY), |(lo, hi), &i| {
+                        (lo.min(centres[i as usize]), hi.max(centres[i as usize]))
+                    });
+                let axis = (hi - lo).max_position();
+                let mid = part.len() / 2;
+                part.select_nth_unstable_by(mid, |&a, &b| {
+                    centres[a as usize][axis]
+                        .total_cmp(&centres[b as usize][axis])
+                        .then(a.cmp(&b))
+                });
+                let upper = part.split_off(mid);
+                [part, upper]
+            })
+            .collect();
+    }
+    parts
+}
+
+/// The wide tree of binary tree `bvh2` over `triangles` (its primitive `k` is triangle `k`).
+#[cfg(test)]
 pub(crate) fn collapse(bvh2: &Bvh2, positions: &[Vec3], triangles: &[[u32; 3]]) -> WideTree {
-    Collapse::new(bvh2, positions, triangles).run()
+    let ids: Vec<u32> = (0..triangles.len() as u32).collect();
+    let mut tree = WideTree {
+        nodes: Vec::new(),
+        blocks: Vec::new(),
+        root: 0,
+        depth: 0,
+    };
+    tree.root = Collapse::new(bvh2, &ids, positions, triangles, &mut tree).run(1);
+    for node in &mut tree.nodes {
+        node.order_children();
+    }
+    tree
 }
 
 /// Work for the collapse: a binary node, the wide node and lane that will point at it (none
@@ -57,15 +146,23 @@ type Pending = (u32, Option<(u32, usize)>, usize);
 
 struct Collapse<'a> {
     bvh2: &'a Bvh2,
+    /// The triangle of each of `bvh2`'s primitives.
+    ids: &'a [u32],
     positions: &'a [Vec3],
     triangles: &'a [[u32; 3]],
     /// Triangles under each binary node.
     count: Vec<u32>,
-    tree: WideTree,
+    tree: &'a mut WideTree,
 }
 
 impl<'a> Collapse<'a> {
-    fn new(bvh2: &'a Bvh2, positions: &'a [Vec3], triangles: &'a [[u32; 3]]) -> Self {
+    fn new(
+        bvh2: &'a Bvh2,
+        ids: &'a [u32],
+        positions: &'a [Vec3],
+        triangles: &'a [[u32; 3]],
+        tree: &'a mut WideTree,
+    ) -> Self {
         let mut count = vec![0u32; bvh2.nodes.len()];
         // Children come after their parent in a depth-first order: visit it backwards.
         let mut order = Vec::with_capacity(bvh2.nodes.len());
@@ -87,20 +184,19 @@ impl<'a> Collapse<'a> {
         }
         Self {
             bvh2,
+            ids,
             positions,
             triangles,
             count,
-            tree: WideTree {
-                nodes: Vec::with_capacity(bvh2.nodes.len() / (2 * WIDTH - 2).max(1)),
-                blocks: Vec::with_capacity(bvh2.primitive_indices.len().div_ceil(LANES) * 3 / 2),
-                root: 0,
-                depth: 0,
-            },
+            tree,
         }
     }
 
-    fn run(mut self) -> WideTree {
-        let mut todo: Vec<Pending> = vec![(0, None, 1)];
+    /// Collapses the binary tree into `tree`, its root at `depth`; returns the root's
+    /// reference.
+    fn run(mut self, depth: usize) -> u32 {
+        let mut root = 0;
+        let mut todo: Vec<Pending> = vec![(0, None, depth)];
         while let Some((n, parent, depth)) = todo.pop() {
             let node = &self.bvh2.nodes[n as usize];
             let reference = if self.count[n as usize] as usize <= LANES {
@@ -117,9 +213,9 @@ impl<'a> Collapse<'a> {
                 index
             };
             match parent {
-                None => self.tree.root = reference,
+                None => root = reference,
                 Some((p, lane)) => {
-                    let aabb = &self.bvh2.nodes[n as usize].aabb;
+                    let aabb = self.bvh2.nodes[n as usize].aabb();
                     self.tree.nodes[p as usize].set(
                         lane,
                         reference,
@@ -129,10 +225,7 @@ impl<'a> Collapse<'a> {
                 }
             }
         }
-        for node in &mut self.tree.nodes {
-            node.order_children();
-        }
-        self.tree
+        root
     }
 
     /// The binary nodes that become the wide node of inner node `n`: its children, the one
@@ -149,7 +242,7 @@ impl<'a> Collapse<'a> {
                         && self.count[**k as usize] as usize > LANES
                 })
                 .max_by(|a, b| {
-                    let area = |k: u32| self.bvh2.nodes[k as usize].aabb.half_area();
+                    let area = |k: u32| self.bvh2.nodes[k as usize].aabb().half_area();
                     area(*a.1).total_cmp(&area(*b.1))
                 });
             let Some((i, &k)) = best else { break };
@@ -178,13 +271,15 @@ impl<'a> Collapse<'a> {
         self.push_block(&prims)
     }
 
+    /// A block of primitives `prims` of the binary tree.
     fn push_block(&mut self, prims: &[u32]) -> u32 {
         let tris: Vec<([Vec3; 3], u32)> = prims
             .iter()
             .map(|&p| {
+                let t = self.ids[p as usize];
                 (
-                    self.triangles[p as usize].map(|k| self.positions[k as usize]),
-                    p,
+                    self.triangles[t as usize].map(|k| self.positions[k as usize]),
+                    t,
                 )
             })
             .collect();
@@ -211,7 +306,7 @@ impl<'a> Collapse<'a> {
         for (lane, part) in prims.chunks(chunk).enumerate() {
             let (mut lo, mut hi) = (Vec3::INFINITY, Vec3::NEG_INFINITY);
             for &p in part {
-                for k in self.triangles[p as usize] {
+                for k in self.triangles[self.ids[p as usize] as usize] {
                     lo = lo.min(self.positions[k as usize]);
                     hi = hi.max(self.positions[k as usize]);
                 }
