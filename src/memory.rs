@@ -53,10 +53,13 @@ pub fn uniform_render_estimate_bytes(faces: usize, levels: u32) -> u64 {
 }
 
 /// The peak memory of an adaptive render per output triangle: the hierarchy, the
-/// tessellation, the render mesh and the BVH build, with headroom: 500 bytes. Measured:
-/// `data/scenes/bunny.toml` at 1920×1080 (12.9 M triangles) peaks at 5350 MB resident,
-/// 413 bytes per triangle (`subtrace render`, release); `default.toml` at 1920×1080 at 2.85 GB
-/// of heap for 6.22 M, 458 bytes.
+/// tessellation, the render mesh and the BVH build, with headroom: 500 bytes. Measured
+/// before the BVH was built in groups: `data/scenes/bunny.toml` at 1920×1080 (12.9 M
+/// triangles) peaked at 5350 MB resident, 413 bytes per triangle (`subtrace render`,
+/// release); `default.toml` at 1920×1080 at 2.85 GB of heap for 6.22 M, 458 bytes. Since
+/// (grouped BVH build, tessellations dropped before it), `default.toml` at 1920×1080 with
+/// `subdivision.criterion=paper` peaks at 1196 MB resident for 6.22 M, 192 bytes; the
+/// estimate stays at 500 until every scene's peak is measured again.
 pub const ADAPTIVE_RENDER_BYTES_PER_TRIANGLE: u64 = 500;
 
 /// Stitching makes more triangles than leaves (a leaf with hanging vertices becomes two to
