@@ -220,8 +220,11 @@ mod tests {
         }
     }
 
+    /// Positions, triangles over them, and rays `(origin, direction)`.
+    type Soup = (Vec<Vec3>, Vec<[u32; 3]>, Vec<(Vec3, Vec3)>);
+
     /// A seeded soup of small triangles in the unit cube, and rays through it.
-    fn soup(n: usize) -> (Vec<Vec3>, Vec<[u32; 3]>, Vec<(Vec3, Vec3)>) {
+    fn soup(n: usize) -> Soup {
         let mut s = 0x9e37_79b9_7f4a_7c15u64;
         let mut next = move || {
             s ^= s << 13;
