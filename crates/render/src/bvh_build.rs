@@ -52,15 +52,17 @@ pub(crate) fn build_grouped_from(
         let [a, b, c] = triangles[i as usize].map(|k| Vec3A::from(positions[k as usize]));
         Aabb::new(a.min(b).min(c), a.max(b).max(c))
     };
+    // One builder and one binary tree for every group: their buffers are reused.
     let mut bvh2 = Bvh2::default();
+    let mut ploc = PlocBuilder::new();
     if triangles.len() < grouped_from.max(WIDTH) {
         let all: Vec<u32> = (0..triangles.len() as u32).collect();
-        binary_tree(&mut bvh2, &all, &bounds);
+        binary_tree(&mut ploc, &mut bvh2, &all, &bounds);
         tree.root = Collapse::new(&bvh2, &all, positions, triangles, &mut tree).run(1);
     } else {
         let mut top = WideNode::default();
         for (lane, part) in median_groups(triangles.len(), &bounds).iter().enumerate() {
-            binary_tree(&mut bvh2, part, &bounds);
+            binary_tree(&mut ploc, &mut bvh2, part, &bounds);
             let child = Collapse::new(&bvh2, part, positions, triangles, &mut tree).run(2);
             let b = bvh2.nodes[0].aabb();
             top.set(lane, child, b.min.into(), b.max.into());
@@ -76,10 +78,15 @@ pub(crate) fn build_grouped_from(
 }
 
 /// Makes `bvh2` obvhs's binary tree over the triangles `ids` (its primitive `k` is
-/// `ids[k]`). Only the boxes go in (32 bytes a triangle), dropped as soon as PLOC is done.
-fn binary_tree(bvh2: &mut Bvh2, ids: &[u32], bounds: &(impl Fn(u32) -> Aabb + Sync)) {
+/// `ids[k]`), with `ploc`'s buffers. Only the boxes go in (32 bytes a triangle), dropped as soon as PLOC is done.
+fn binary_tree(
+    ploc: &mut PlocBuilder,
+    bvh2: &mut Bvh2,
+    ids: &[u32],
+    bounds: &(impl Fn(u32) -> Aabb + Sync),
+) {
     let aabbs: Vec<Aabb> = ids.par_iter().map(|&i| bounds(i)).collect();
-    PlocBuilder::new().build_with_bvh(
+    ploc.build_with_bvh(
         bvh2,
         PlocSearchDistance::Medium,
         &aabbs,
