@@ -1,4 +1,4 @@
-//! The BVH's build: obvhs's binary tree (PLOC, then reinsertion, its "medium" preset),
+//! The BVH's build: obvhs's binary tree (PLOC with its "medium" search, then reinsertion),
 //! collapsed into [`WideNode`]s over [`TriangleBlock`]s. The collapse opens, in each node,
 //! the child with the largest surface area until the node is full; a subtree of at most
 //! [`LANES`] triangles becomes one block. Large lists are built in [`WIDTH`] groups, cut
@@ -27,6 +27,12 @@ pub(crate) struct WideTree {
     /// Inner nodes on the longest path from the root to a leaf.
     pub(crate) depth: usize,
 }
+
+/// The share of nodes reinsertion reconsiders per batch. obvhs's "medium" preset uses
+/// 0.05; on the bunny at level 5, 0.02 builds in 1.68 s instead of 2.1 s and traces as
+/// fast (5.63–5.66 against 5.44–5.69 Mrays/s, two runs each); 0 builds in 1.46 s and
+/// traces about 3 % slower.
+const REINSERTION: f32 = 0.02;
 
 /// Lists of at least this many triangles are built in groups.
 const GROUPED_FROM: usize = 1 << 18;
@@ -95,7 +101,7 @@ fn binary_tree(
         3,
     );
     drop(aabbs);
-    ReinsertionOptimizer::default().run(bvh2, 0.05, None);
+    ReinsertionOptimizer::default().run(bvh2, REINSERTION, None);
 }
 
 /// The triangles `0..n` cut into [`WIDTH`] groups by three rounds of median splits of
@@ -214,7 +220,8 @@ impl<'a> Collapse<'a> {
                 let index = self.tree.nodes.len() as u32;
                 self.tree.nodes.push(WideNode::default());
                 self.tree.depth = self.tree.depth.max(depth);
-                for (lane, child) in self.open(n).into_iter().enumerate() {
+                let (kids, count) = self.open(n);
+                for (lane, &child) in kids[..count].iter().enumerate() {
                     todo.push((child, Some((index, lane)), depth + 1));
                 }
                 index
@@ -237,60 +244,71 @@ impl<'a> Collapse<'a> {
 
     /// The binary nodes that become the wide node of inner node `n`: its children, the one
     /// with the largest surface area opened while there is room.
-    fn open(&self, n: u32) -> Vec<u32> {
+    fn open(&self, n: u32) -> ([u32; WIDTH], usize) {
         let first = self.bvh2.nodes[n as usize].first_index;
-        let mut kids = vec![first, first + 1];
-        while kids.len() < WIDTH {
-            let best = kids
-                .iter()
-                .enumerate()
-                .filter(|(_, k)| {
-                    !self.bvh2.nodes[**k as usize].is_leaf()
-                        && self.count[**k as usize] as usize > LANES
-                })
-                .max_by(|a, b| {
-                    let area = |k: u32| self.bvh2.nodes[k as usize].aabb().half_area();
-                    area(*a.1).total_cmp(&area(*b.1))
-                });
-            let Some((i, &k)) = best else { break };
-            let f = self.bvh2.nodes[k as usize].first_index;
+        let mut kids = [0u32; WIDTH];
+        (kids[0], kids[1]) = (first, first + 1);
+        let mut len = 2;
+        while len < WIDTH {
+            let mut best: Option<(usize, f32)> = None;
+            for (i, &k) in kids[..len].iter().enumerate() {
+                let node = &self.bvh2.nodes[k as usize];
+                if node.is_leaf() || self.count[k as usize] as usize <= LANES {
+                    continue;
+                }
+                let area = node.aabb().half_area();
+                if best.is_none_or(|(_, a)| area > a) {
+                    best = Some((i, area));
+                }
+            }
+            let Some((i, _)) = best else { break };
+            let f = self.bvh2.nodes[kids[i] as usize].first_index;
             kids[i] = f;
-            kids.push(f + 1);
+            kids[len] = f + 1;
+            len += 1;
         }
-        kids
+        (kids, len)
     }
 
     /// One block of the (at most [`LANES`]) triangles under binary node `n`.
     fn block_of(&mut self, n: u32) -> u32 {
-        let mut prims = Vec::with_capacity(LANES);
-        let mut todo = vec![n];
-        while let Some(k) = todo.pop() {
-            let node = &self.bvh2.nodes[k as usize];
+        let mut prims = [0u32; LANES];
+        let mut len = 0;
+        // A subtree of at most LANES primitives has at most 2·LANES − 1 nodes.
+        let mut todo = [0u32; 2 * LANES];
+        todo[0] = n;
+        let mut top = 1;
+        while top > 0 {
+            top -= 1;
+            let node = &self.bvh2.nodes[todo[top] as usize];
             if node.is_leaf() {
                 let first = node.first_index as usize;
-                prims.extend_from_slice(
-                    &self.bvh2.primitive_indices[first..first + node.prim_count as usize],
-                );
+                for &p in &self.bvh2.primitive_indices[first..first + node.prim_count as usize] {
+                    prims[len] = p;
+                    len += 1;
+                }
             } else {
-                todo.extend([node.first_index + 1, node.first_index]);
+                todo[top] = node.first_index + 1;
+                todo[top + 1] = node.first_index;
+                top += 2;
             }
         }
-        self.push_block(&prims)
+        self.push_block(&prims[..len])
     }
 
     /// A block of primitives `prims` of the binary tree.
     fn push_block(&mut self, prims: &[u32]) -> u32 {
-        let tris: Vec<([Vec3; 3], u32)> = prims
-            .iter()
-            .map(|&p| {
-                let t = self.ids[p as usize];
-                (
-                    self.triangles[t as usize].map(|k| self.positions[k as usize]),
-                    t,
-                )
-            })
-            .collect();
-        self.tree.blocks.push(TriangleBlock::new(&tris));
+        let mut tris = [([Vec3::ZERO; 3], 0u32); LANES];
+        for (slot, &p) in tris.iter_mut().zip(prims) {
+            let t = self.ids[p as usize];
+            *slot = (
+                self.triangles[t as usize].map(|k| self.positions[k as usize]),
+                t,
+            );
+        }
+        self.tree
+            .blocks
+            .push(TriangleBlock::new(&tris[..prims.len()]));
         LEAF | (self.tree.blocks.len() as u32 - 1)
     }
 

@@ -76,24 +76,25 @@ impl WideNode {
 
     /// Fills the children's order for every octant, once all children are set.
     pub(crate) fn order_children(&mut self) {
+        // The centre (times two) of every child; empty lanes sort last.
+        let centre: [[f32; 3]; WIDTH] = std::array::from_fn(|lane| {
+            std::array::from_fn(|axis| self.bounds[axis][lane] + self.bounds[3 + axis][lane])
+        });
         for octant in 0..8 {
             let key = |lane: usize| {
                 if self.child[lane] == EMPTY {
                     return f32::INFINITY;
                 }
-                (0..3)
-                    .map(|axis| {
-                        let c = self.bounds[axis][lane] + self.bounds[3 + axis][lane];
-                        if octant >> axis & 1 == 0 { c } else { -c }
-                    })
-                    .sum()
+                let c = centre[lane];
+                let s = |axis: usize| if octant >> axis & 1 == 0 { 1.0 } else { -1.0 };
+                s(0) * c[0] + s(1) * c[1] + s(2) * c[2]
             };
-            let mut lanes: [usize; WIDTH] = std::array::from_fn(|i| i);
-            lanes.sort_by(|a, b| key(*a).total_cmp(&key(*b)));
+            let mut lanes: [(f32, usize); WIDTH] = std::array::from_fn(|i| (key(i), i));
+            lanes.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
             self.order[octant] = lanes
                 .iter()
                 .enumerate()
-                .map(|(j, &lane)| (lane as u32) << (3 * j))
+                .map(|(j, &(_, lane))| (lane as u32) << (3 * j))
                 .sum();
         }
     }
