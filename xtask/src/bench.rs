@@ -172,12 +172,13 @@ pub fn markdown(suite: Option<&SuiteResults>, criterion: &[CriterionResult]) -> 
 /// # Errors
 ///
 /// A failed `cargo bench`, a failed suite or an unwritable report. A comparison with Embree
-/// that cannot run is reported in the table, not an error.
+/// or Cycles that cannot run is reported in the table, not an error.
 pub fn run(
     suite: &str,
     skip_criterion: bool,
     skip_suite: bool,
     skip_peer: bool,
+    skip_cycles: bool,
 ) -> anyhow::Result<PathBuf> {
     let root = workspace_root();
     let out = target_dir().join("bench");
@@ -186,6 +187,7 @@ pub fn run(
         (skip_criterion, "--skip-criterion"),
         (skip_suite, "--skip-suite"),
         (skip_peer, "--skip-peer"),
+        (skip_cycles, "--skip-cycles"),
     ] {
         if skip {
             args.push(flag);
@@ -222,6 +224,15 @@ pub fn run(
         report.push_str("\n## Against Embree (`cargo xtask peer`)\n\n");
         match crate::peer::run(&[]) {
             Ok((_, peer)) => report.push_str(&crate::peer::markdown(&peer)),
+            Err(e) => {
+                let _ = writeln!(report, "Not run: {e:#}");
+            }
+        }
+    }
+    if !skip_cycles {
+        report.push_str("\n## Against Cycles (`cargo xtask cycles`)\n\n");
+        match crate::cycles::run() {
+            Ok((_, c)) => report.push_str(&crate::cycles::markdown(&c)),
             Err(e) => {
                 let _ = writeln!(report, "Not run: {e:#}");
             }

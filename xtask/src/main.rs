@@ -16,6 +16,8 @@
 //! | [`render_suite`] | the `render-suite` and `bless` commands |
 //! | [`bench`](mod@bench) | the `bench` command |
 //! | [`peer`] | the `peer` command: our ray search against Embree on the same rays |
+//! | [`cycles`] | the `cycles` command: our renders against Blender's Cycles on the same views |
+//! | [`python_env`] | the Python virtual environments `peer` and `cycles` make under `target/` |
 //! | [`workspace`] | the workspace and target folders; re-running a task from a release build |
 //! | [`heap_peak`] | the counting allocator that measures each render's peak heap |
 //!
@@ -26,14 +28,17 @@
 //! cargo xtask bless --suite quick               # rewrite data/scenes/*.quick.ref.png
 //! cargo xtask bench                             # target/bench/report.md
 //! cargo xtask peer                              # target/peer/report.md (Embree via Python)
+//! cargo xtask cycles                            # target/cycles/report.md (Cycles via bpy)
 //! ```
 
 mod bench;
+mod cycles;
 mod fair;
 mod heap_peak;
 mod image_diff;
 mod peer;
 mod plots;
+mod python_env;
 mod render_suite;
 mod report;
 mod scene_run;
@@ -111,6 +116,9 @@ Timings from this (dev) build are indicative; `cargo xtask bench` measures from 
         /// Do not run the comparison with Embree (`cargo xtask peer`).
         #[arg(long)]
         skip_peer: bool,
+        /// Do not run the comparison with Cycles (`cargo xtask cycles`).
+        #[arg(long)]
+        skip_cycles: bool,
     },
     /// Our ray search against Embree 4 on the same triangles and rays; write target/peer/report.md.
     ///
@@ -126,6 +134,16 @@ Timings from this (dev) build are indicative; `cargo xtask bench` measures from 
         #[arg(long, value_delimiter = ',')]
         only: Vec<String>,
     },
+    /// Our adaptive renders against Blender's Cycles with adaptive subdivision, same views;
+    /// write target/cycles/report.md.
+    ///
+    /// Scenes: bunny and bunny-closeup at 1920×1080. Ours: `subtrace render` as shipped;
+    /// Cycles: the mesh with a Subdivision Surface modifier, adaptive at 1 px, CPU, one
+    /// sample (from the bpy package, Blender 5.0.1, in a virtual environment made under
+    /// target/cycles/venv; it needs python3 3.11 with venv and PyPI, and about 1 GB).
+    /// Reports time to image and peak resident memory, best of two runs. Runs from a
+    /// release build (a dev build re-runs itself).
+    Cycles,
 }
 
 fn run(cli: Cli) -> anyhow::Result<bool> {
@@ -161,9 +179,19 @@ fn run(cli: Cli) -> anyhow::Result<bool> {
             skip_criterion,
             skip_suite,
             skip_peer,
+            skip_cycles,
         } => {
-            let p = bench::run(&suite, skip_criterion, skip_suite, skip_peer)?;
+            let p = bench::run(&suite, skip_criterion, skip_suite, skip_peer, skip_cycles)?;
             eprintln!("bench: {}", p.display());
+            Ok(true)
+        }
+        Task::Cycles => {
+            if workspace::rerun_in_release(&["cycles"])? {
+                return Ok(true);
+            }
+            let (p, _) = cycles::run()?;
+            print!("{}", std::fs::read_to_string(&p)?);
+            eprintln!("cycles: {}", p.display());
             Ok(true)
         }
         Task::Peer { only } => {

@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
 
-use anyhow::{Context, anyhow, bail};
+use anyhow::{Context, bail};
 use glam::Vec3;
 use rayon::prelude::*;
 use subtrace::job;
@@ -153,43 +153,6 @@ fn best(mut f: impl FnMut()) -> f64 {
             t.elapsed().as_secs_f64()
         })
         .fold(f64::INFINITY, f64::min)
-}
-
-/// The Python of the virtual environment, made (with numpy and embreex) if it is not there.
-fn python(dir: &Path) -> anyhow::Result<PathBuf> {
-    let venv = dir.join("venv");
-    let py = venv.join("bin/python");
-    let ready = Command::new(&py)
-        .args(["-c", "import numpy, embreex"])
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if ready {
-        return Ok(py);
-    }
-    eprintln!("peer: making a Python environment in {}", venv.display());
-    let made = Command::new("python3")
-        .args(["-m", "venv"])
-        .arg(&venv)
-        .status()
-        .map_err(|e| {
-            anyhow!(
-                "cargo xtask peer needs python3 ({e}); install Python 3 with venv and pip \
-(Debian: apt-get install python3 python3-venv)"
-            )
-        })?;
-    if !made.success() {
-        bail!(
-            "python3 -m venv failed; install the venv module (Debian: apt-get install python3-venv)"
-        );
-    }
-    let pip = Command::new(venv.join("bin/pip"))
-        .args(["install", "--quiet", "numpy", EMBREEX])
-        .status()
-        .context("cannot run pip")?;
-    if !pip.success() {
-        bail!("pip install numpy {EMBREEX} failed (it needs PyPI)");
-    }
-    Ok(py)
 }
 
 #[derive(serde::Deserialize)]
@@ -353,7 +316,7 @@ pub fn run(only: &[String]) -> anyhow::Result<(PathBuf, Vec<PeerResult>)> {
     }
     let dir = target_dir().join("peer");
     std::fs::create_dir_all(&dir)?;
-    let py = python(&dir)?;
+    let py = crate::python_env::python(&dir, "import numpy, embreex", &["numpy", EMBREEX], "peer")?;
     let mut results = Vec::new();
     for key in CASES
         .iter()
