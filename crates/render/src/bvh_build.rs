@@ -12,11 +12,11 @@ use obvhs::bvh2::reinsertion::ReinsertionOptimizer;
 use obvhs::ploc::{PlocBuilder, PlocSearchDistance, SortPrecision};
 use rayon::prelude::*;
 
-use crate::bvh_node::{LEAF, WIDTH, WideNode};
+use crate::bvh_node::{EMPTY, LEAF, WIDTH, WideNode};
 use crate::triangle_block::{LANES, TriangleBlock};
 
 /// The collapsed tree.
-#[derive(Debug)]
+#[derive(Debug, Default)]
 pub(crate) struct WideTree {
     /// Inner nodes, parents before children (depth first).
     pub(crate) nodes: Vec<WideNode>,
@@ -58,29 +58,70 @@ pub(crate) fn build_grouped_from(
         let [a, b, c] = triangles[i as usize].map(|k| Vec3A::from(positions[k as usize]));
         Aabb::new(a.min(b).min(c), a.max(b).max(c))
     };
-    // One builder and one binary tree for every group: their buffers are reused.
-    let mut bvh2 = Bvh2::default();
     let mut ploc = PlocBuilder::new();
     if triangles.len() < grouped_from.max(WIDTH) {
         let all: Vec<u32> = (0..triangles.len() as u32).collect();
+        let mut bvh2 = Bvh2::default();
         binary_tree(&mut ploc, &mut bvh2, &all, &bounds);
         tree.root = Collapse::new(&bvh2, &all, positions, triangles, &mut tree).run(1);
     } else {
+        // A pipeline: each group's binary tree is collapsed (one thread) while the next
+        // one's is built (PLOC, on the others); one builder serves every group.
+        let groups = median_groups(triangles.len(), &bounds);
         let mut top = WideNode::default();
-        for (lane, part) in median_groups(triangles.len(), &bounds).iter().enumerate() {
-            binary_tree(&mut ploc, &mut bvh2, part, &bounds);
-            let child = Collapse::new(&bvh2, part, positions, triangles, &mut tree).run(2);
-            let b = bvh2.nodes[0].aabb();
-            top.set(lane, child, b.min.into(), b.max.into());
+        let mut built: Option<(usize, Bvh2)> = None;
+        for next in 0..=groups.len() {
+            let (made, collapsed) = rayon::join(
+                || {
+                    groups.get(next).map(|part| {
+                        let mut bvh2 = Bvh2::default();
+                        binary_tree(&mut ploc, &mut bvh2, part, &bounds);
+                        (next, bvh2)
+                    })
+                },
+                || {
+                    built.take().map(|(lane, bvh2)| {
+                        let mut sub = WideTree::default();
+                        let root =
+                            Collapse::new(&bvh2, &groups[lane], positions, triangles, &mut sub)
+                                .run(2);
+                        let b = bvh2.nodes[0].aabb();
+                        (lane, sub, root, Vec3::from(b.min), Vec3::from(b.max))
+                    })
+                },
+            );
+            if let Some((lane, sub, root, lo, hi)) = collapsed {
+                let child = tree.append(sub, root);
+                top.set(lane, child, lo, hi);
+            }
+            built = made;
         }
         tree.root = tree.nodes.len() as u32;
         tree.nodes.push(top);
         tree.depth = tree.depth.max(1);
     }
-    for node in &mut tree.nodes {
-        node.order_children();
-    }
+    tree.nodes.par_iter_mut().for_each(WideNode::order_children);
     tree
+}
+
+impl WideTree {
+    /// Moves `sub`'s nodes and blocks to the end of this tree's; returns the reference
+    /// `root` (of `sub`) becomes.
+    fn append(&mut self, sub: WideTree, root: u32) -> u32 {
+        let (nodes, blocks) = (self.nodes.len() as u32, self.blocks.len() as u32);
+        let moved = |r: u32| match r {
+            EMPTY => EMPTY,
+            r if r & LEAF != 0 => LEAF | ((r & !LEAF) + blocks),
+            r => r + nodes,
+        };
+        self.nodes.extend(sub.nodes.into_iter().map(|mut n| {
+            n.child = n.child.map(moved);
+            n
+        }));
+        self.blocks.extend(sub.blocks);
+        self.depth = self.depth.max(sub.depth);
+        moved(root)
+    }
 }
 
 /// Makes `bvh2` obvhs's binary tree over the triangles `ids` (its primitive `k` is
@@ -114,8 +155,8 @@ fn median_groups(n: usize, bounds: &(impl Fn(u32) -> Aabb + Sync)) -> Vec<Vec<u3
     let mut parts = vec![(0..n as u32).collect::<Vec<u32>>()];
     while parts.len() < WIDTH {
         parts = parts
-            .into_iter()
-            .flat_map(|mut part| {
+            .into_par_iter()
+            .flat_map_iter(|mut part| {
                 let (lo, hi) = part
                     .iter()
                     .fold((Vec3A::INFINITY, Vec3A::NEG_INFINITY), |(lo, hi), &i| {
