@@ -94,17 +94,19 @@ mod tests {
 
     #[test]
     fn a_peak_is_counted_from_its_mark() {
-        // Other tests allocate concurrently, so only bounds hold here.
+        // Other tests allocate and free concurrently, so only bounds hold here, with 8 MiB
+        // of slack for what they free between the mark and the peak (a run once fell 241
+        // bytes short of an exact bound).
         let m = mark();
         let v = vec![1u8; 64 << 20];
         let w = vec![0u8; 32 << 20];
         drop(v);
         drop(w);
         let peak = m.peak_above();
-        assert!(peak >= 96 << 20, "{peak}");
+        assert!(peak >= (96 - 8) << 20, "{peak}");
         let m = mark();
         let mut g: Vec<u8> = Vec::with_capacity(1 << 20);
-        g.resize(16 << 20, 7);
-        assert!(m.peak_above() >= 16 << 20);
+        g.resize(32 << 20, 7);
+        assert!(m.peak_above() >= (32 - 8) << 20);
     }
 }
