@@ -53,14 +53,15 @@ pub fn uniform_render_estimate_bytes(faces: usize, levels: u32) -> u64 {
 }
 
 /// The peak memory of an adaptive render per output triangle: the hierarchy, the
-/// tessellation, the render mesh and the BVH build, with headroom: 500 bytes. Measured
-/// before the BVH was built in groups: `data/scenes/bunny.toml` at 1920×1080 (12.9 M
-/// triangles) peaked at 5350 MB resident, 413 bytes per triangle (`subtrace render`,
-/// release); `default.toml` at 1920×1080 at 2.85 GB of heap for 6.22 M, 458 bytes. Since
-/// (grouped BVH build, tessellations dropped before it), `default.toml` at 1920×1080 with
-/// `subdivision.criterion=paper` peaks at 1196 MB resident for 6.22 M, 192 bytes; the
-/// estimate stays at 500 until every scene's peak is measured again.
-pub const ADAPTIVE_RENDER_BYTES_PER_TRIANGLE: u64 = 500;
+/// tessellation, the render mesh and the BVH build (the film is counted on its own), with
+/// headroom: 320 bytes. Measured with `subtrace render SCENE --set output.width=1920 --set
+/// output.height=1080 --set subdivision.criterion=paper` (release, budget raised with
+/// `SUBTRACE_MEMORY_BUDGET_MIB=16000`), peak resident set less the 114 MB of film:
+/// `bunny.toml` 12.95 M triangles in 2625 MB, 194 bytes; `mech.toml` 20.06 M in 4297 MB,
+/// 208 bytes; `knot.toml` (butterfly) 1.40 M in 479 MB, 260 bytes (a fixed part of the
+/// process weighs more at this size); `default.toml` 6.22 M in 1196–1288 MB, 174–189
+/// bytes. (Before the BVH was built in groups it was 413–458 bytes, and this was 500.)
+pub const ADAPTIVE_RENDER_BYTES_PER_TRIANGLE: u64 = 320;
 
 /// Stitching makes more triangles than leaves (a leaf with hanging vertices becomes two to
 /// four): refinement plans each leaf at this many bytes, 1.2 output triangles per leaf

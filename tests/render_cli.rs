@@ -242,7 +242,7 @@ fn adaptive_refinement_stops_within_the_memory_budget_and_says_so() {
         "{err}"
     );
     let free = read()["triangles"].as_u64().unwrap();
-    // 40 MiB: the film takes 4 MiB, 500 bytes per triangle leaves room for about 75 k.
+    // 40 MiB: the film takes 4 MiB, 320 bytes per triangle leaves room for about 118 k.
     let o = run("40");
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
@@ -251,7 +251,7 @@ fn adaptive_refinement_stops_within_the_memory_budget_and_says_so() {
     let triangles = s["triangles"].as_u64().unwrap();
     assert_eq!(s["memory_budget_bytes"].as_u64(), Some(40 << 20));
     assert!(
-        triangles < free && triangles * 500 + 320 * 240 * 55 <= 40 << 20,
+        triangles < free && triangles * 320 + 320 * 240 * 55 <= 40 << 20,
         "{triangles} triangles within 40 MiB (unbounded: {free})"
     );
     assert!(out.exists(), "the image is still written");
