@@ -7,7 +7,9 @@
 
 use glam::DVec3;
 
-use crate::hierarchy::{Hierarchy, NONE};
+use rayon::prelude::*;
+
+use crate::hierarchy::{Hierarchy, NONE, Tri};
 use crate::limit::gouraud_normals_of;
 use crate::scheme::Scheme;
 
@@ -26,69 +28,50 @@ pub struct Tessellation {
     pub base: Vec<u32>,
 }
 
+/// Leaves per chunk of the parallel pass.
+const CHUNK: usize = 1 << 14;
+
+/// One chunk of leaves, in terms of the hierarchy's vertex ids: the vertices in the order
+/// the leaves name them (corners, then hanging vertices), and the triangles.
+#[derive(Default)]
+struct Chunk {
+    named: Vec<u32>,
+    triangles: Vec<[u32; 3]>,
+    levels: Vec<u8>,
+    base: Vec<u32>,
+}
+
 impl Tessellation {
-    /// The tessellation of `h`'s leaves, in leaf order.
+    /// The tessellation of `h`'s leaves, in leaf order; vertices are numbered in the order
+    /// the leaves first name them. The leaves are triangulated in parallel chunks, the
+    /// numbering is one pass in order, so the result does not depend on the threads.
     pub fn of(h: &Hierarchy) -> Self {
+        let chunks: Vec<Chunk> = h
+            .tris
+            .par_chunks(CHUNK)
+            .enumerate()
+            .map(|(k, tris)| triangulate(h, k * CHUNK, tris))
+            .collect();
         let mut out = Tessellation::default();
         let mut index = vec![NONE; h.vertices.len()];
-        let mut vertex = |lv: u32, out: &mut Tessellation| {
-            let v = h.level_vertices[lv as usize].vertex as usize;
-            if index[v] == NONE {
-                index[v] = out.positions.len() as u32;
-                out.positions.push(h.vertices[v].limit);
-                out.normals.push(h.vertices[v].normal);
-            }
-            index[v]
-        };
-        for (t, tri) in h.tris.iter().enumerate() {
-            if !tri.is_leaf() {
-                continue;
-            }
-            let c = tri.v.map(|lv| vertex(lv, &mut out));
-            let m: [Option<u32>; 3] = [0, 1, 2].map(|j| {
-                h.shared_midpoint(t as u32, j)
-                    .map(|lv| vertex(lv, &mut out))
-            });
-            let before = out.triangles.len();
-            let p = |i: u32, out: &Tessellation| out.positions[i as usize];
-            match m.iter().filter(|x| x.is_some()).count() {
-                0 => out.triangles.push(c),
-                1 => {
-                    let j = m.iter().position(Option::is_some).expect("one");
-                    let mj = m[j].expect("one");
-                    let (a, b, d) = (c[j], c[(j + 1) % 3], c[(j + 2) % 3]);
-                    out.triangles.push([a, mj, d]);
-                    out.triangles.push([mj, b, d]);
-                }
-                2 => {
-                    // Edges j and j+1 are split, edge j+2 is not.
-                    let j = (0..3)
-                        .find(|&j| m[j].is_some() && m[(j + 1) % 3].is_some())
-                        .expect("two adjacent");
-                    let (mj, mk) = (m[j].expect("j"), m[(j + 1) % 3].expect("j+1"));
-                    let (a, b, d) = (c[j], c[(j + 1) % 3], c[(j + 2) % 3]);
-                    out.triangles.push([mj, b, mk]);
-                    // The quad (a, mj, mk, d) along its shorter diagonal.
-                    if (p(a, &out) - p(mk, &out)).length_squared()
-                        <= (p(mj, &out) - p(d, &out)).length_squared()
-                    {
-                        out.triangles.push([a, mj, mk]);
-                        out.triangles.push([a, mk, d]);
-                    } else {
-                        out.triangles.push([a, mj, d]);
-                        out.triangles.push([mj, mk, d]);
-                    }
-                }
-                _ => {
-                    let [ab, bc, ca] = m.map(|x| x.expect("three"));
-                    let [a, b, d] = c;
-                    out.triangles
-                        .extend([[a, ab, ca], [ab, b, bc], [ca, bc, d], [ab, bc, ca]]);
+        for chunk in &chunks {
+            for &v in &chunk.named {
+                if index[v as usize] == NONE {
+                    index[v as usize] = out.positions.len() as u32;
+                    out.positions.push(h.vertices[v as usize].limit);
+                    out.normals.push(h.vertices[v as usize].normal);
                 }
             }
-            let added = out.triangles.len() - before;
-            out.levels.extend(std::iter::repeat_n(tri.level, added));
-            out.base.extend(std::iter::repeat_n(tri.base, added));
+        }
+        let total: usize = chunks.iter().map(|c| c.triangles.len()).sum();
+        out.triangles.reserve_exact(total);
+        out.levels.reserve_exact(total);
+        out.base.reserve_exact(total);
+        for chunk in chunks {
+            out.triangles
+                .extend(chunk.triangles.iter().map(|t| t.map(|v| index[v as usize])));
+            out.levels.extend(chunk.levels);
+            out.base.extend(chunk.base);
         }
         if h.scheme == Scheme::Butterfly {
             out.normals = gouraud_normals_of(&out.positions, &out.triangles);
@@ -123,4 +106,60 @@ impl Tessellation {
         }
         (bad, misoriented)
     }
+}
+
+/// The triangles of the leaves among `tris` (triangles `first..` of `h`), through the
+/// hanging vertices on their edges (1: 2 triangles, 2: 3, 3: 4), in vertex ids.
+fn triangulate(h: &Hierarchy, first: usize, tris: &[Tri]) -> Chunk {
+    let mut out = Chunk::default();
+    for (i, tri) in tris.iter().enumerate() {
+        if !tri.is_leaf() {
+            continue;
+        }
+        let t = (first + i) as u32;
+        let vertex = |lv: u32| h.level_vertices[lv as usize].vertex;
+        let c = tri.v.map(vertex);
+        let m: [Option<u32>; 3] = [0, 1, 2].map(|j| h.shared_midpoint(t, j).map(vertex));
+        out.named.extend(c);
+        out.named.extend(m.iter().flatten());
+        let p = |v: u32| h.vertices[v as usize].limit;
+        let before = out.triangles.len();
+        match m.iter().filter(|x| x.is_some()).count() {
+            0 => out.triangles.push(c),
+            1 => {
+                let j = m.iter().position(Option::is_some).expect("one");
+                let mj = m[j].expect("one");
+                let (a, b, d) = (c[j], c[(j + 1) % 3], c[(j + 2) % 3]);
+                out.triangles.push([a, mj, d]);
+                out.triangles.push([mj, b, d]);
+            }
+            2 => {
+                // Edges j and j+1 are split, edge j+2 is not.
+                let j = (0..3)
+                    .find(|&j| m[j].is_some() && m[(j + 1) % 3].is_some())
+                    .expect("two adjacent");
+                let (mj, mk) = (m[j].expect("j"), m[(j + 1) % 3].expect("j+1"));
+                let (a, b, d) = (c[j], c[(j + 1) % 3], c[(j + 2) % 3]);
+                out.triangles.push([mj, b, mk]);
+                // The quad (a, mj, mk, d) along its shorter diagonal.
+                if (p(a) - p(mk)).length_squared() <= (p(mj) - p(d)).length_squared() {
+                    out.triangles.push([a, mj, mk]);
+                    out.triangles.push([a, mk, d]);
+                } else {
+                    out.triangles.push([a, mj, d]);
+                    out.triangles.push([mj, mk, d]);
+                }
+            }
+            _ => {
+                let [ab, bc, ca] = m.map(|x| x.expect("three"));
+                let [a, b, d] = c;
+                out.triangles
+                    .extend([[a, ab, ca], [ab, b, bc], [ca, bc, d], [ab, bc, ca]]);
+            }
+        }
+        let added = out.triangles.len() - before;
+        out.levels.extend(std::iter::repeat_n(tri.level, added));
+        out.base.extend(std::iter::repeat_n(tri.base, added));
+    }
+    out
 }
