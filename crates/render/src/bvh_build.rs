@@ -2,8 +2,8 @@
 //! collapsed into [`WideNode`]s over [`TriangleBlock`]s. The collapse opens, in each node,
 //! the child with the largest surface area until the node is full; a subtree of at most
 //! [`LANES`] triangles becomes one block. Large lists are built in [`WIDTH`] groups, cut
-//! by median splits, one after the other under one root: PLOC's buffers (about 200 bytes
-//! a triangle) then hold one group at a time.
+//! by median splits, under one root: each group's tree is collapsed while the next one's
+//! is built, so PLOC's buffers (about 200 bytes a triangle) hold one group at a time.
 
 use glam::{Vec3, Vec3A};
 use obvhs::aabb::Aabb;
@@ -18,7 +18,8 @@ use crate::triangle_block::{LANES, TriangleBlock};
 /// The collapsed tree.
 #[derive(Debug, Default)]
 pub(crate) struct WideTree {
-    /// Inner nodes, parents before children (depth first).
+    /// Inner nodes: depth first, parents before children, within each group; a grouped
+    /// build's root last.
     pub(crate) nodes: Vec<WideNode>,
     /// Leaves.
     pub(crate) blocks: Vec<TriangleBlock>,
@@ -125,7 +126,8 @@ impl WideTree {
 }
 
 /// Makes `bvh2` obvhs's binary tree over the triangles `ids` (its primitive `k` is
-/// `ids[k]`), with `ploc`'s buffers. Only the boxes go in (32 bytes a triangle), dropped as soon as PLOC is done.
+/// `ids[k]`), with `ploc`'s buffers. Only the boxes go in (32 bytes a triangle), dropped
+/// as soon as PLOC is done.
 fn binary_tree(
     ploc: &mut PlocBuilder,
     bvh2: &mut Bvh2,
