@@ -45,7 +45,11 @@ pub fn python(dir: &Path, import: &str, packages: &[&str], tool: &str) -> anyhow
         .status()
         .context("cannot run pip")?;
     if !pip.success() {
-        bail!("pip install {} failed (it needs PyPI)", packages.join(" "));
+        bail!(
+            "pip install {} failed (it needs PyPI, and a python3 the packages have wheels for: \
+bpy 5.0.1 is built for Python 3.11)",
+            packages.join(" ")
+        );
     }
     Ok(py)
 }
