@@ -1,11 +1,11 @@
 //! What a render job reports: seconds per phase, figures per object, and the whole render's
 //! statistics (`--stats` JSON, the one-line summary), with the process's peak memory.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use subtrace_subdiv::IterationStats;
 
-/// Seconds spent in each phase.
-#[derive(Clone, Debug, Default, Serialize)]
+/// Seconds spent in each phase (the `times` of `--stats`, which reads back into it).
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct PhaseTimes {
     /// Reading mesh files.
     pub load: f64,

@@ -14,6 +14,7 @@ use std::process::Command;
 
 use anyhow::{Context, bail};
 use subtrace::scene::Scene;
+use subtrace::stats::PhaseTimes;
 
 use crate::workspace::{cargo, target_dir, workspace_root};
 
@@ -31,7 +32,8 @@ const SCENES: [&str; 2] = ["bunny", "bunny-closeup"];
 pub struct CyclesResult {
     /// The scene.
     pub scene: String,
-    /// Our time to image (every phase but writing), best run, seconds.
+    /// Our time to image (every phase, writing the PNG included, as in Cycles' time), best
+    /// run, seconds.
     pub ours_s: f64,
     /// Our peak resident memory, bytes (of the best run).
     pub ours_peak: u64,
@@ -72,18 +74,9 @@ fn render_ours(scene: &str, dir: &Path) -> anyhow::Result<(f64, u64, u64)> {
             );
         }
         let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&stats)?)?;
-        let t = &json["times"];
-        let secs: f64 = [
-            "load",
-            "half_edge_build",
-            "refine",
-            "tessellate",
-            "bvh",
-            "trace",
-        ]
-        .iter()
-        .map(|k| t[k].as_f64().unwrap_or(0.0))
-        .sum();
+        let times: PhaseTimes =
+            serde_json::from_value(json["times"].clone()).context("the stats' phase times")?;
+        let secs = times.total();
         let peak = json["peak_memory_bytes"].as_u64().unwrap_or(0);
         let triangles = json["triangles"].as_u64().unwrap_or(0);
         if best.is_none_or(|b| secs < b.0) {
@@ -175,7 +168,7 @@ pub fn markdown(results: &[CyclesResult]) -> String {
     let blender = results.first().map_or("?", |r| r.blender.as_str());
     let _ = writeln!(
         s,
-        "\n{WIDTH}×{HEIGHT}, the scenes' cameras, every core, best of {REPEATS} runs each, each render in its own process. Ours: `subtrace render` with the scene as shipped (error criterion), time to image = every phase but writing the PNG, peak = the process's peak resident set. Cycles: Blender {blender} from PyPI ({BPY}), the mesh with a Subdivision Surface modifier, adaptive subdivision at 1 px, CPU, 1 sample, no denoising, one sun; time = the render call (it includes writing the PNG), peak = the process's peak resident set (Blender itself included). Cycles subdivides Catmull–Clark and path traces: this compares cost, not images. Ratios above 1 favour us."
+        "\n{WIDTH}×{HEIGHT}, the scenes' cameras, every core, best of {REPEATS} runs each, each render in its own process. Ours: `subtrace render` with the scene as shipped (error criterion), time to image = every phase of its stats (writing the PNG included), peak = the process's peak resident set. Cycles: Blender {blender} from PyPI ({BPY}), the mesh with a Subdivision Surface modifier, adaptive subdivision at 1 px, CPU, 1 sample, no denoising, one sun; time = the render call (it includes writing the PNG), peak = the process's peak resident set (Blender itself included). Cycles subdivides Catmull–Clark and path traces: this compares cost, not images. Ratios above 1 favour us."
     );
     s
 }

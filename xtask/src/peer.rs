@@ -136,7 +136,7 @@ fn case(key: &str) -> anyhow::Result<Case> {
             &format!("{key}.toml, adaptive (paper) at 1080p"),
             &scene(key, &paper)?,
         ),
-        _ => bail!("no peer case {key:?}; the cases are {}", CASES.join(", ")),
+        _ => unreachable!("peer::run checks the keys against CASES"),
     }
 }
 

@@ -1,6 +1,6 @@
-//! Criterion benchmark of the ray search: primary closest-hit rays through the pixel
-//! centres of a 1920×1080 view of the bunny (the rays made beforehand) (uniform Loop level 3 at the limit: 235k
-//! triangles, the size Embree's figure in the issue is for), one and two threads.
+//! Criterion benchmark of the ray search: primary closest-hit rays, made beforehand, through
+//! the pixel centres of a 1920×1080 view of the bunny (uniform Loop level 3 at the limit:
+//! 235k triangles, the size Embree's figure in the issue is for), one and two threads.
 //! Also the BVH build over the same triangles and over level 5 (3.76M), the cost that
 //! dominates large renders.
 //! Run: `cargo bench -p subtrace-render --bench rays`; rays/s = 2,073,600 / time.

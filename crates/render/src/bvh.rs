@@ -176,7 +176,6 @@ mod tests {
 
     use super::*;
     use crate::bvh_build::{build_grouped_from, collapse};
-    use crate::triangle::PreparedRay;
 
     /// A row of `n` unit triangles along x, the k-th at x = k.
     fn row(n: u32) -> (Vec<Vec3>, Vec<[u32; 3]>) {

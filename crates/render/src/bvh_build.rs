@@ -101,11 +101,17 @@ pub(crate) fn build_grouped_from(
         tree.nodes.push(top);
         tree.depth = tree.depth.max(1);
     }
-    tree.nodes.par_iter_mut().for_each(WideNode::order_children);
+    tree.order_children();
     tree
 }
 
 impl WideTree {
+    /// Fills every node's children order ([`WideNode::order_children`]), once the tree is
+    /// complete.
+    fn order_children(&mut self) {
+        self.nodes.par_iter_mut().for_each(WideNode::order_children);
+    }
+
     /// Moves `sub`'s nodes and blocks to the end of this tree's; returns the reference
     /// `root` (of `sub`) becomes.
     fn append(&mut self, sub: WideTree, root: u32) -> u32 {
@@ -183,16 +189,9 @@ fn median_groups(n: usize, bounds: &(impl Fn(u32) -> Aabb + Sync)) -> Vec<Vec<u3
 #[cfg(test)]
 pub(crate) fn collapse(bvh2: &Bvh2, positions: &[Vec3], triangles: &[[u32; 3]]) -> WideTree {
     let ids: Vec<u32> = (0..triangles.len() as u32).collect();
-    let mut tree = WideTree {
-        nodes: Vec::new(),
-        blocks: Vec::new(),
-        root: 0,
-        depth: 0,
-    };
+    let mut tree = WideTree::default();
     tree.root = Collapse::new(bvh2, &ids, positions, triangles, &mut tree).run(1);
-    for node in &mut tree.nodes {
-        node.order_children();
-    }
+    tree.order_children();
     tree
 }
 
@@ -358,9 +357,11 @@ impl<'a> Collapse<'a> {
     /// A binary leaf of more than [`LANES`] triangles (obvhs's PLOC makes none, but a
     /// `Bvh2` may have them): wide nodes over its blocks, in order.
     fn leaf_list(&mut self, first: u32, count: u32, depth: usize) -> u32 {
-        let prims: Vec<u32> =
-            self.bvh2.primitive_indices[first as usize..(first + count) as usize].to_vec();
-        self.list(&prims, depth)
+        let bvh2 = self.bvh2;
+        self.list(
+            &bvh2.primitive_indices[first as usize..(first + count) as usize],
+            depth,
+        )
     }
 
     fn list(&mut self, prims: &[u32], depth: usize) -> u32 {

@@ -26,7 +26,7 @@ const EXIT_SCALE: f32 = 1.0 + 2.0 * (3.0 * f32::EPSILON / 2.0) / (1.0 - 3.0 * f3
 /// slab test's distance to that face round differently; without the slack, a triangle hit
 /// at exactly the best distance so far could sit in a box whose entry rounds just past it,
 /// and the tie between the two would be settled by the order of the tree.
-pub(crate) const REACH: f32 = 1.0 + 1.0 / (1 << 18) as f32;
+const REACH: f32 = 1.0 + 1.0 / (1 << 18) as f32;
 
 /// Whether a child entered at `entry` may hold a hit at or before `t_max`.
 #[inline(always)]
@@ -109,13 +109,9 @@ impl WideNode {
     /// (see [`REACH`]): a bit mask, and each child's entry distance.
     #[inline(always)]
     pub(crate) fn enter(&self, r: &RayBoxes, t_min: f32, t_max: f32) -> (u32, [f32; WIDTH]) {
-        let [nx, ny, nz] = r.near;
+        let ([nx, ny, nz], [fx, fy, fz]) = (r.near, r.far);
         let (bx0, by0, bz0) = (&self.bounds[nx], &self.bounds[ny], &self.bounds[nz]);
-        let (bx1, by1, bz1) = (
-            &self.bounds[far(nx)],
-            &self.bounds[far(ny)],
-            &self.bounds[far(nz)],
-        );
+        let (bx1, by1, bz1) = (&self.bounds[fx], &self.bounds[fy], &self.bounds[fz]);
         let mut entry = [0.0f32; WIDTH];
         let mut mask = 0u32;
         for i in 0..WIDTH {
@@ -139,12 +135,6 @@ impl WideNode {
     }
 }
 
-/// The far plane's row for a near plane's row.
-#[inline(always)]
-fn far(near: usize) -> usize {
-    if near >= 3 { near - 3 } else { near + 3 }
-}
-
 /// `a` if greater, else `b` (also when either is NaN: x86's `maxps`).
 #[inline(always)]
 fn max(a: f32, b: f32) -> f32 {
@@ -157,13 +147,14 @@ fn min(a: f32, b: f32) -> f32 {
     if a < b { a } else { b }
 }
 
-/// A ray prepared for slab tests: its origin, the inverse of its direction,
-/// and for each axis the row of the plane it enters a box through.
+/// A ray prepared for slab tests: its origin, the inverse of its direction, and for each
+/// axis the rows of the planes it enters and leaves a box through.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct RayBoxes {
     origin: [f32; 3],
     inv: [f32; 3],
     near: [usize; 3],
+    far: [usize; 3],
     /// The direction's octant: bit `a` set where its component on axis `a` is negative.
     pub(crate) octant: usize,
 }
@@ -174,10 +165,12 @@ impl RayBoxes {
         // A zero component gives an infinite inverse of its sign: the slab is then all or
         // nothing, or NaN on its plane, which `enter` reads as inside.
         let inv = dir.to_array().map(|d| 1.0 / d);
+        let near = [0, 1, 2].map(|axis| if inv[axis] >= 0.0 { axis } else { axis + 3 });
         Self {
             origin: origin.to_array(),
             inv,
-            near: [0, 1, 2].map(|axis| if inv[axis] >= 0.0 { axis } else { axis + 3 }),
+            near,
+            far: near.map(|row| (row + 3) % 6),
             octant: (0..3)
                 .map(|axis| usize::from(inv[axis] < 0.0) << axis)
                 .sum(),

@@ -58,12 +58,16 @@ impl Nearest {
 /// A corner of every lane in the ray's sheared frame: x, y, and z scaled.
 type Sheared = ([f32; LANES], [f32; LANES], [f32; LANES]);
 
-/// The edge functions and the scaled distance of a ray against every lane.
+/// A ray against every lane: the edge functions, `1 / det`, the distance, and two masks
+/// (bit `i` for lane `i`): the lanes hit at some distance (inside, `det ≠ 0`), and those
+/// with an edge function exactly zero, which the scalar test recomputes in f64.
 struct Lanes {
-    u: [f32; LANES],
     v: [f32; LANES],
     w: [f32; LANES],
-    t_scaled: [f32; LANES],
+    inv: [f32; LANES],
+    t: [f32; LANES],
+    inside: u32,
+    exact: u32,
 }
 
 impl TriangleBlock {
@@ -117,23 +121,34 @@ impl TriangleBlock {
         (sx, sy, sz)
     }
 
-    /// The edge functions of every lane, as [`PreparedRay::intersect`] computes them.
+    /// Every lane as [`PreparedRay::intersect`] computes it, up to the range of `t`.
     #[inline(always)]
     fn lanes(&self, r: &PreparedRay) -> Lanes {
         let (ax, ay, az) = self.sheared(r, 0);
         let (bx, by, bz) = self.sheared(r, 1);
         let (cx, cy, cz) = self.sheared(r, 2);
         let mut l = Lanes {
-            u: [0.0; LANES],
             v: [0.0; LANES],
             w: [0.0; LANES],
-            t_scaled: [0.0; LANES],
+            inv: [0.0; LANES],
+            t: [0.0; LANES],
+            inside: 0,
+            exact: 0,
         };
         for i in 0..LANES {
-            l.u[i] = cx[i] * by[i] - cy[i] * bx[i];
-            l.v[i] = ax[i] * cy[i] - ay[i] * cx[i];
-            l.w[i] = bx[i] * ay[i] - by[i] * ax[i];
-            l.t_scaled[i] = l.u[i] * az[i] + l.v[i] * bz[i] + l.w[i] * cz[i];
+            let u = cx[i] * by[i] - cy[i] * bx[i];
+            let v = ax[i] * cy[i] - ay[i] * cx[i];
+            let w = bx[i] * ay[i] - by[i] * ax[i];
+            let t_scaled = u * az[i] + v * bz[i] + w * cz[i];
+            // `|` and `&`, not `||` and `&&`: no branches, so the lanes run in SIMD.
+            let outside = ((u < 0.0) | (v < 0.0) | (w < 0.0)) & ((u > 0.0) | (v > 0.0) | (w > 0.0));
+            let det = u + v + w;
+            l.v[i] = v;
+            l.w[i] = w;
+            l.inv[i] = 1.0 / det;
+            l.t[i] = t_scaled * l.inv[i];
+            l.inside |= u32::from(!outside & (det != 0.0)) << i;
+            l.exact |= u32::from((u == 0.0) | (v == 0.0) | (w == 0.0)) << i;
         }
         l
     }
@@ -142,22 +157,12 @@ impl TriangleBlock {
     #[inline]
     pub(crate) fn nearest(&self, r: &PreparedRay, t_min: f32, nearest: &mut Nearest) {
         let l = self.lanes(r);
-        let mut t = [0.0f32; LANES];
-        let mut inv = [0.0f32; LANES];
-        let mut hit = 0u32;
-        let mut exact = 0u32;
+        let mut within = 0u32;
         for i in 0..LANES {
-            // `|` and `&`, not `||` and `&&`: no branches, so the lanes run in SIMD.
-            let (u, v, w) = (l.u[i], l.v[i], l.w[i]);
-            let outside = ((u < 0.0) | (v < 0.0) | (w < 0.0)) & ((u > 0.0) | (v > 0.0) | (w > 0.0));
-            let det = u + v + w;
-            inv[i] = 1.0 / det;
-            t[i] = l.t_scaled[i] * inv[i];
-            exact |= u32::from((u == 0.0) | (v == 0.0) | (w == 0.0)) << i;
-            hit |= u32::from(!outside & (det != 0.0) & (t[i] > t_min) & (t[i] <= nearest.t)) << i;
+            within |= u32::from((l.t[i] > t_min) & (l.t[i] <= nearest.t)) << i;
         }
         // An edge function exactly zero: the scalar test recomputes the lane in f64.
-        let mut m = exact;
+        let mut m = l.exact;
         while m != 0 {
             let i = m.trailing_zeros() as usize;
             m &= m - 1;
@@ -166,16 +171,16 @@ impl TriangleBlock {
                 nearest.offer(self.id[i], h);
             }
         }
-        let mut m = hit & !exact;
+        let mut m = l.inside & within & !l.exact;
         while m != 0 {
             let i = m.trailing_zeros() as usize;
             m &= m - 1;
             nearest.offer(
                 self.id[i],
                 TriangleHit {
-                    t: t[i],
-                    u: l.v[i] * inv[i],
-                    v: l.w[i] * inv[i],
+                    t: l.t[i],
+                    u: l.v[i] * l.inv[i],
+                    v: l.w[i] * l.inv[i],
                 },
             );
         }
@@ -185,20 +190,14 @@ impl TriangleBlock {
     #[inline]
     pub(crate) fn any(&self, r: &PreparedRay, t_min: f32, t_max: f32) -> bool {
         let l = self.lanes(r);
-        let mut found = 0u32;
-        let mut exact = 0u32;
+        let mut within = 0u32;
         for i in 0..LANES {
-            let (u, v, w) = (l.u[i], l.v[i], l.w[i]);
-            let outside = ((u < 0.0) | (v < 0.0) | (w < 0.0)) & ((u > 0.0) | (v > 0.0) | (w > 0.0));
-            let det = u + v + w;
-            let t = l.t_scaled[i] * (1.0 / det);
-            exact |= u32::from((u == 0.0) | (v == 0.0) | (w == 0.0)) << i;
-            found |= u32::from(!outside & (det != 0.0) & (t > t_min) & (t < t_max)) << i;
+            within |= u32::from((l.t[i] > t_min) & (l.t[i] < t_max)) << i;
         }
-        if found & !exact != 0 {
+        if l.inside & within & !l.exact != 0 {
             return true;
         }
-        let mut m = exact;
+        let mut m = l.exact;
         while m != 0 {
             let i = m.trailing_zeros() as usize;
             m &= m - 1;
