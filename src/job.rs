@@ -266,10 +266,11 @@ fn subdivide(
         }
         Plan::Adaptive { scheme } => {
             let mirrors = scene.config.objects.iter().any(|o| o.material.mirror > 0.0);
-            let mut options = scene
-                .config
-                .subdivision
-                .adaptive_options(&scene.lights(), mirrors);
+            let mut options =
+                scene
+                    .config
+                    .subdivision
+                    .adaptive_options(scheme, &scene.lights(), mirrors);
             let affordable = adaptive_leaves_within(budget.left());
             let by_budget = affordable < options.max_triangles;
             options.max_triangles = options.max_triangles.min(affordable);

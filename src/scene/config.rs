@@ -115,6 +115,10 @@ pub struct SubdivisionConfig {
     /// with the error criterion and off with the paper's.
     #[serde(default)]
     pub cull_back_facing: Option<bool>,
+    /// Split each selected triangle with its local area (the paper's eq. 8); when absent,
+    /// on with the paper's criterion and off with the error criterion.
+    #[serde(default)]
+    pub local_areas: Option<bool>,
     /// What adaptive refinement splits by: `paper` (angular size) or `error` (image error).
     #[serde(default)]
     pub criterion: CriterionKind,
@@ -127,6 +131,10 @@ pub struct SubdivisionConfig {
     /// The error criterion's largest angle between a leaf's corner normals, in degrees.
     #[serde(default = "SubdivisionConfig::default_normal_tolerance")]
     pub normal_tolerance_deg: Spanned<f64>,
+    /// The error criterion's largest angle between a shown normal and the limit normal, in
+    /// degrees.
+    #[serde(default = "SubdivisionConfig::default_shading_tolerance")]
+    pub shading_tolerance_deg: Spanned<f64>,
 }
 
 impl SubdivisionConfig {
@@ -161,6 +169,19 @@ impl SubdivisionConfig {
     fn default_normal_tolerance() -> Spanned<f64> {
         unwritten(ErrorCriterion::default().normal_degrees)
     }
+    fn default_shading_tolerance() -> Spanned<f64> {
+        unwritten(ErrorCriterion::default().shading_degrees)
+    }
+
+    /// Whether selected triangles of an object subdivided by `scheme` are split with their
+    /// local areas: as written, or else with the paper's criterion or the butterfly (whose
+    /// bounds read the fans of a triangle's 1-ring: without its neighbours split, more
+    /// leaves fall back on an ancestor's looser bounds, and the knot at 1920×1080 made 10 %
+    /// more triangles with 4 times the pixels off).
+    pub fn local_areas(&self, scheme: Scheme) -> bool {
+        self.local_areas
+            .unwrap_or(self.criterion == CriterionKind::Paper || scheme == Scheme::Butterfly)
+    }
 
     /// Whether back-facing patches are culled: as written, or else with the error
     /// criterion in a scene without mirrors (the criterion refines what casts a shadow's
@@ -170,14 +191,21 @@ impl SubdivisionConfig {
             .unwrap_or(self.criterion == CriterionKind::Error && !mirrors)
     }
 
-    /// The adaptive refiner's options this section asks for; the error criterion refines
-    /// the terminators of `lights`; `mirrors` says whether the scene has a mirror material.
-    pub fn adaptive_options(&self, lights: &[Light], mirrors: bool) -> AdaptiveOptions {
+    /// The adaptive refiner's options this section asks for, for an object subdivided by
+    /// `scheme`; the error criterion refines the terminators of `lights`; `mirrors` says
+    /// whether the scene has a mirror material.
+    pub fn adaptive_options(
+        &self,
+        scheme: Scheme,
+        lights: &[Light],
+        mirrors: bool,
+    ) -> AdaptiveOptions {
         let criterion = match self.criterion {
             CriterionKind::Paper => Criterion::Paper,
             CriterionKind::Error => Criterion::Error(ErrorCriterion {
                 geometry_pixels: *self.error_tolerance.get_ref(),
                 normal_degrees: *self.normal_tolerance_deg.get_ref(),
+                shading_degrees: *self.shading_tolerance_deg.get_ref(),
                 silhouette_pixels: *self.silhouette_tolerance.get_ref(),
                 lights: lights
                     .iter()
@@ -196,6 +224,7 @@ impl SubdivisionConfig {
             max_triangles: self.max_triangles,
             cull_back_facing: self.cull_back_facing(mirrors),
             criterion,
+            local_areas: self.local_areas(scheme),
         }
     }
 }
@@ -211,10 +240,12 @@ impl Default for SubdivisionConfig {
             max_triangles: Self::default_max_triangles(),
             crease_angle_deg: None,
             cull_back_facing: None,
+            local_areas: None,
             criterion: CriterionKind::default(),
             error_tolerance: Self::default_error_tolerance(),
             silhouette_tolerance: Self::default_silhouette_tolerance(),
             normal_tolerance_deg: Self::default_normal_tolerance(),
+            shading_tolerance_deg: Self::default_shading_tolerance(),
         }
     }
 }

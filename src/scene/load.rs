@@ -171,6 +171,7 @@ impl Scene {
             ("error_tolerance", &s.error_tolerance),
             ("silhouette_tolerance", &s.silhouette_tolerance),
             ("normal_tolerance_deg", &s.normal_tolerance_deg),
+            ("shading_tolerance_deg", &s.shading_tolerance_deg),
         ] {
             if !(*v.get_ref() > 0.0 && v.get_ref().is_finite()) {
                 bail!(
@@ -301,6 +302,31 @@ mod tests {
             format!("{MIN}scheme = \"loop\"\n\n[[objects]]\nmesh = \"n.obj\"\nscheme = \"x\"\n");
         let e = parse(&two).unwrap_err().to_string();
         assert!(e.contains("s.toml:11:10: scheme 'x'"), "{e}");
+    }
+
+    #[test]
+    fn local_areas_default_to_the_papers_split_for_its_criterion_and_the_butterfly() {
+        let options = |extra: &str, scheme| {
+            let s = parse(&format!("{MIN}\n[subdivision]\n{extra}")).unwrap();
+            let options = s.config.subdivision.adaptive_options(scheme, &[], false);
+            options.local_areas
+        };
+        assert!(!options("", Scheme::Loop));
+        assert!(options("", Scheme::Butterfly));
+        assert!(options("criterion = \"paper\"\n", Scheme::Loop));
+        assert!(options("local_areas = true\n", Scheme::Loop));
+        assert!(!options("local_areas = false\n", Scheme::Butterfly));
+        let s = parse(MIN).unwrap();
+        let c = match s
+            .config
+            .subdivision
+            .adaptive_options(Scheme::Loop, &[], false)
+            .criterion
+        {
+            subtrace_subdiv::Criterion::Error(c) => c,
+            other => panic!("{other:?}"),
+        };
+        assert_eq!(c.shading_degrees, 0.25);
     }
 
     #[test]

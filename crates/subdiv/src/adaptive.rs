@@ -35,6 +35,11 @@ pub struct AdaptiveOptions {
     pub cull_back_facing: bool,
     /// What `P` splits by: the paper's angular size (the default) or the image error.
     pub criterion: Criterion,
+    /// Whether a selected leaf is split with its local area `D(t)`, as the paper's eq. 8
+    /// does (the default), or alone, its neighbours split by the existence rule's closure
+    /// only when a child of it is selected in turn (beyond the paper; `docs/algorithm.md`,
+    /// "The local subdivision area D").
+    pub local_areas: bool,
 }
 
 impl Default for AdaptiveOptions {
@@ -44,6 +49,7 @@ impl Default for AdaptiveOptions {
             cull_back_facing: false,
             max_triangles: 20_000_000,
             criterion: Criterion::Paper,
+            local_areas: true,
         }
     }
 }
@@ -224,7 +230,9 @@ impl AdaptiveRefiner {
             }
             let t1 = Instant::now();
             let leaves = self.growth.leaves;
-            let (counts, stopped) = self.growth.split_local_areas(&selected);
+            let (counts, stopped) = self
+                .growth
+                .split_local_areas(&selected, self.options.local_areas);
             stats.time_split += t1.elapsed();
             let it = IterationStats {
                 leaves,

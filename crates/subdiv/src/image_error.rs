@@ -13,8 +13,9 @@
 use glam::DVec3;
 
 use crate::bounds::ring_detail;
-use crate::fan::{FanEdge, FanVertex, Patch};
-use crate::hierarchy::{Hierarchy, Tri};
+use crate::fan::{FanEdge, FanVertex, Patch, PatchEdge};
+use crate::hierarchy::{Hierarchy, NONE, Tri};
+use crate::limit::edge_point_limit;
 use crate::neighbourhood::{EdgeValues, RingValues};
 use crate::scheme::Scheme;
 use crate::scheme::VertexNeighbourhood;
@@ -52,18 +53,23 @@ pub struct ErrorCriterion {
     /// faces the eye (not on a silhouette). Default 0.3.
     pub geometry_pixels: f64,
     /// The largest angle between two corner normals of a leaf larger than
-    /// `shading_pixels` that a light may reach, in degrees. Default 3.
+    /// `shading_pixels` that a light may reach, in degrees, where `shading_degrees` cannot
+    /// be checked (the butterfly, and leaves whose own fans are incomplete). Default 3.
     pub normal_degrees: f64,
     /// Leaves up to this many pixels long are not held to `normal_degrees` (their
     /// interpolated normals err over too few pixels to show). Default 4.
     pub shading_pixels: f64,
+    /// The largest angle between the normal a lit Loop leaf shows and the limit normal, at
+    /// its edge points, on a surface lit at 60° (more where the shading is less sensitive,
+    /// less where it is more: [`shading_sensitivity`]), in degrees. Default 0.25.
+    pub shading_degrees: f64,
     /// Lights whose terminators are refined. Default none.
     pub lights: Vec<LightSource>,
     /// Leaves straddling a terminator are split while larger than this many pixels.
     /// Default 1.
     pub terminator_pixels: f64,
     /// `G(t)` allowed where the leaf may turn edge-on to the eye (on a silhouette), in
-    /// pixels. Default 0.07.
+    /// pixels. Default 0.02.
     pub silhouette_pixels: f64,
 }
 
@@ -73,9 +79,10 @@ impl Default for ErrorCriterion {
             geometry_pixels: 0.3,
             normal_degrees: 3.0,
             shading_pixels: 4.0,
+            shading_degrees: 0.25,
             lights: Vec::new(),
             terminator_pixels: 1.0,
-            silhouette_pixels: 0.07,
+            silhouette_pixels: 0.02,
         }
     }
 }
@@ -120,12 +127,26 @@ fn flat(h: &Hierarchy, tri: &Tri) -> ([DVec3; 3], Option<DVec3>) {
 /// caller only compares it with a tolerance at least this large); 0 for the tightest.
 pub(crate) fn geometric_bound(
     h: &Hierarchy,
-    tri: &Tri,
-    at: &Tri,
+    t: u32,
+    at: u32,
     patch: &mut Patch,
     scratch: &mut Vec<DVec3>,
     enough: f64,
 ) -> Option<f64> {
+    geometric_bound_over(h, t, at, Part::of(h, t, at), patch, scratch, enough)
+}
+
+/// [`geometric_bound`] over `part` of `at`.
+fn geometric_bound_over(
+    h: &Hierarchy,
+    t: u32,
+    at: u32,
+    part: Part,
+    patch: &mut Patch,
+    scratch: &mut Vec<DVec3>,
+    enough: f64,
+) -> Option<f64> {
+    let (tri, at) = (&h.tris[t as usize], &h.tris[at as usize]);
     let (p, n) = flat(h, tri);
     let n = n?;
     let dist = |q: DVec3| n.dot(q - p[0]).abs();
@@ -145,7 +166,8 @@ pub(crate) fn geometric_bound(
                 g = rings[i].iter().fold(g, |g, &q| g.max(dist(q)));
             }
             if g > enough
-                && let Some(g2) = two_levels_down(h, at, patch, &corners, &rings, scratch, &dist)
+                && let Some(g2) =
+                    two_levels_down(h, at, part, patch, &corners, &rings, scratch, &dist)
             {
                 g = g.min(g2);
             }
@@ -161,14 +183,71 @@ pub(crate) fn geometric_bound(
     }
 }
 
+/// The level-`k + 1` vertices of `at` (level `k`) whose level-`k + 2` rings hold the patch
+/// of a leaf below it: all six for `at` itself; for a leaf inside child `c` of `at`, `c`'s
+/// three corners, since `c`'s patch lies in the union of its four children's 1-ring hulls
+/// and those rings are made of the level-`k + 2` points around `c`'s corners.
+#[derive(Clone, Copy, Debug)]
+struct Part {
+    /// The vertex points of `at`'s corners, by corner.
+    corners: [bool; 3],
+    /// The edge points of `at`'s edges, by edge (`j` from corner `j` to `j + 1`).
+    edges: [bool; 3],
+}
+
+impl Part {
+    /// All of `at`.
+    const WHOLE: Self = Self {
+        corners: [true; 3],
+        edges: [true; 3],
+    };
+
+    /// The part of `at` that holds leaf `t` (`t` itself or a descendant of `at`).
+    fn of(h: &Hierarchy, t: u32, at: u32) -> Self {
+        // The child of `at` on the way down to `t`.
+        let mut c = t;
+        while c != at {
+            let parent = h.tris[c as usize].parent;
+            if parent == at {
+                // The canonical layout (`crate::split`): children 0–2 at corners 0–2, with
+                // the edges at that corner; child 3 in the middle, on all three edge points.
+                return match c - h.tris[at as usize].child {
+                    3 => Self {
+                        corners: [false; 3],
+                        edges: [true; 3],
+                    },
+                    i => {
+                        let i = i as usize;
+                        let mut part = Self {
+                            corners: [false; 3],
+                            edges: [false; 3],
+                        };
+                        part.corners[i] = true;
+                        part.edges[i] = true;
+                        part.edges[(i + 2) % 3] = true;
+                        part
+                    }
+                };
+            }
+            if parent == NONE {
+                break;
+            }
+            c = parent;
+        }
+        Self::WHOLE
+    }
+}
+
 /// Loop: the largest `dist` over the level-`k + 2` 1-rings of `at`'s sixteen grandchildren
 /// (see [`geometric_bound`]), from `at`'s corner fans, the level-`k + 1` vertex points of
 /// its corners (`corners`) and the edge points of every edge at corner `i` in ring order
 /// (`rings[i]`). `None` unless every fan is interior and smooth (no crease edge), where
 /// every level-`k + 1` vertex but the corners has valence 6.
+#[allow(clippy::too_many_arguments)]
 fn two_levels_down(
     h: &Hierarchy,
     at: &Tri,
+    part: Part,
     patch: &Patch,
     corners: &[DVec3; 3],
     rings: &[Vec<DVec3>; 3],
@@ -203,10 +282,10 @@ fn two_levels_down(
             *g = g.max(dist(stencil::loop_edge_point(&e)));
         }
     };
-    for i in 0..3 {
+    for i in (0..3).filter(|&i| part.corners[i]) {
         around(corners[i], &rings[i], fans[i].neighbourhood(sharp), &mut g);
     }
-    for j in 0..3 {
+    for j in (0..3).filter(|&j| part.edges[j]) {
         // Edge a → b of `at`, c its third corner, d the vertex across it.
         let (k, l) = ((j + 1) % 3, (j + 2) % 3);
         let (a, b, c) = (at.v[j], at.v[k], at.v[l]);
@@ -234,6 +313,78 @@ fn two_levels_down(
         around(m_ab, &ring, description, &mut g);
     }
     Some(g)
+}
+
+/// Loop: the largest angle between the normal the renderer shows (the leaf's corner normals
+/// interpolated) and the limit normal, at the limit points of the leaf's three edge points,
+/// each compared where the line of sight through it meets the flat triangle (so what is
+/// compared is what one pixel shows). `patch` must hold the leaf's own fans. `None` for the
+/// butterfly or a degenerate triangle.
+pub(crate) fn midpoint_normal_error(
+    h: &Hierarchy,
+    tri: &Tri,
+    patch: &mut Patch,
+    sight: impl Fn(DVec3) -> DVec3,
+    scratch: &mut Vec<DVec3>,
+) -> Option<f64> {
+    if h.scheme != Scheme::Loop {
+        return None;
+    }
+    let (p, n) = flat(h, tri);
+    let nf = n?;
+    let normals = tri.v.map(|lv| h.identity(lv).normal);
+    let area2 = (p[1] - p[0]).cross(p[2] - p[0]).dot(nf);
+    if area2 <= 0.0 {
+        return None;
+    }
+    let mut worst: f64 = 0.0;
+    for j in 0..3 {
+        let Patch { fans, masks, .. } = patch;
+        let pos = stencil::edge_point(Scheme::Loop, &PatchEdge::new(h, tri, fans, j), masks);
+        let (pe, ne) = edge_point_limit(h, tri, fans, j, pos, scratch);
+        let d = sight(pe);
+        let dn = nf.dot(d);
+        // Where the line of sight through the limit point meets the flat plane (edge-on, the
+        // limit point itself: the silhouette's tolerance governs there).
+        let q = if dn.abs() > 1e-3 {
+            pe + d * (nf.dot(p[0] - pe) / dn)
+        } else {
+            pe
+        };
+        let b = |u: DVec3, v: DVec3| (v - u).cross(q - u).dot(nf) / area2;
+        let bary = [b(p[1], p[2]), b(p[2], p[0]), b(p[0], p[1])];
+        let shown =
+            (normals[0] * bary[0] + normals[1] * bary[1] + normals[2] * bary[2]).try_normalize()?;
+        let ne = ne.try_normalize()?;
+        worst = worst.max(shown.cross(ne).length().atan2(shown.dot(ne)));
+    }
+    Some(worst)
+}
+
+/// How strongly an error of a leaf's normals shows in the image, relative to a surface lit
+/// at 60° by one light: at each corner, the largest sine of the angle to a light (the rate
+/// at which `n·l` turns with the normal) times the estimated brightness (`Σ max(n·l, 0)`
+/// plus an ambient 0.05) to the power −0.583 (about the slope of the sRGB encoding, which
+/// stretches dark values); the worst corner, at least 0.25, plus the corners' spread for
+/// the normals between them. An estimate for diffuse shading, chosen by measurement
+/// (`docs/algorithm.md`, "The error criterion"); the materials' strengths are not known here.
+pub(crate) fn shading_sensitivity(cone: &NormalCone, lights: &[LightSource]) -> f64 {
+    const AMBIENT: f64 = 0.05;
+    let reference = 60f64.to_radians().sin() * (0.5 + AMBIENT).powf(-0.583);
+    let mut worst: f64 = 0.0;
+    for i in 0..3 {
+        let n = cone.normal(i);
+        let (mut rate, mut bright) = (0.0f64, AMBIENT);
+        for l in lights {
+            let d = l.towards(cone.corners[i]);
+            let c = n.dot(d);
+            rate = rate.max((1.0 - c * c).max(0.0).sqrt());
+            bright += c.max(0.0);
+        }
+        worst = worst.max(rate * bright.powf(-0.583));
+    }
+    // The normals between the corners may sit nearer the terminator.
+    (worst / reference).max(0.25) + cone.spread
 }
 
 /// The normals a leaf shows: Loop's limit normals at its corners (for the butterfly, whose
@@ -298,6 +449,11 @@ impl NormalCone {
             .any(|n| dirs.iter().any(|d| n.dot(*d) > -margin))
     }
 
+    /// Normal `i`.
+    pub(crate) fn normal(&self, i: usize) -> DVec3 {
+        self.normals[i]
+    }
+
     /// A quarter of the spread, for the normals between the corners.
     fn margin(&self) -> f64 {
         (self.spread * 0.25).sin()
@@ -336,5 +492,61 @@ impl NormalCone {
             }
         }
         lo < margin && hi > -margin
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{AdaptiveOptions, AdaptiveRefiner, Creases};
+    use subtrace_fixtures as fx;
+    use subtrace_mesh::{BuildOptions, HalfEdgeMesh};
+
+    #[test]
+    fn a_leaf_bounded_from_its_parents_ring_is_bounded_over_its_own_part_of_it() {
+        // Random splits leave children whose own fans are incomplete; their `G` comes from
+        // the parent's fans, over the grandchildren's rings around the child's own corners
+        // (its safety against deep subdivision is `tests/bounds.rs`). It is never looser
+        // than the bound over the whole parent, and mostly tighter.
+        let soup = fx::perturbed(fx::icosphere(2), 5, 0.1);
+        let (mesh, _) =
+            HalfEdgeMesh::build(&soup.positions, &soup.triangles, &BuildOptions::default())
+                .unwrap();
+        let mut r = AdaptiveRefiner::new(
+            &mesh,
+            Scheme::Loop,
+            &Creases::none(),
+            AdaptiveOptions::default(),
+        );
+        let mut rng = fx::Rng::new(3);
+        for _ in 0..60 {
+            let n = r.hierarchy().num_tris() as u64;
+            let pick = (rng.next_u64() % n) as u32;
+            if r.hierarchy().tris[pick as usize].is_leaf() {
+                r.split_leaf(pick).unwrap();
+            }
+        }
+        let h = r.hierarchy();
+        let (mut patch, mut scratch) = (Patch::default(), Vec::new());
+        let (mut compared, mut tighter) = (0, 0);
+        for (t, tri) in h.leaves() {
+            let Some(p) = tri.parent() else { continue };
+            if patch.gather(h, t) || !patch.gather(h, p) {
+                continue;
+            }
+            let own = geometric_bound(h, t, p, &mut patch, &mut scratch, 0.0).unwrap();
+            let whole =
+                geometric_bound_over(h, t, p, Part::WHOLE, &mut patch, &mut scratch, 0.0).unwrap();
+            assert!(
+                own <= whole,
+                "leaf {t}: {own:e} over its part, {whole:e} over all"
+            );
+            compared += 1;
+            tighter += usize::from(own < 0.8 * whole);
+        }
+        assert!(
+            compared > 50 && 2 * tighter > compared,
+            "{tighter} of {compared} tighter by a fifth"
+        );
     }
 }

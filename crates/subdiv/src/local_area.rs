@@ -90,9 +90,14 @@ impl Growth {
     }
 
     /// `Q(T^k)`: splits the selected leaves with their local areas, `D(t)` made to exist
-    /// first under the existence rule. Returns the counts and whether `max_triangles`
-    /// stopped it.
-    pub(crate) fn split_local_areas(&mut self, selected: &[u32]) -> (LocalAreaCounts, bool) {
+    /// first under the existence rule (without `local_areas`, the selected leaves alone,
+    /// after the closure their own split needs). Returns the counts and whether
+    /// `max_triangles` stopped it.
+    pub(crate) fn split_local_areas(
+        &mut self,
+        selected: &[u32],
+        local_areas: bool,
+    ) -> (LocalAreaCounts, bool) {
         let mut counts = LocalAreaCounts::default();
         let mut q: Vec<u32> = Vec::new();
         for &t in selected {
@@ -100,6 +105,12 @@ impl Growth {
             if self.ensure_fans(t, &mut counts.closure) {
                 self.unmark(&q);
                 return (counts, true);
+            }
+            if !local_areas {
+                // Its children's fans are made by the closure if one of them is selected.
+                self.hierarchy.tris[t as usize].marked = true;
+                q.push(t);
+                continue;
             }
             for fan in &self.splitter.patch.fans {
                 for &(u, _) in &fan.tris {

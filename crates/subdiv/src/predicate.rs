@@ -17,7 +17,10 @@ use rustc_hash::FxHashMap;
 use crate::bounds::{BoundingVolume, patch_volume};
 use crate::fan::Patch;
 use crate::hierarchy::{Hierarchy, NONE, Tri};
-use crate::image_error::{Criterion, ErrorCriterion, NormalCone, geometric_bound};
+use crate::image_error::{
+    Criterion, ErrorCriterion, NormalCone, geometric_bound, midpoint_normal_error,
+    shading_sensitivity,
+};
 use crate::scheme::Scheme;
 use crate::view::{RaySet, View};
 
@@ -89,14 +92,25 @@ fn volume_and_source(h: &Hierarchy, t: u32, patch: &mut Patch) -> (BoundingVolum
 pub fn geometric_error(h: &Hierarchy, t: u32) -> Option<f64> {
     let mut patch = Patch::default();
     let (_, at) = volume_and_source(h, t, &mut patch);
-    geometric_bound(
-        h,
-        &h.tris[t as usize],
-        &h.tris[at as usize],
-        &mut patch,
-        &mut Vec::new(),
-        0.0,
-    )
+    geometric_bound(h, t, at, &mut patch, &mut Vec::new(), 0.0)
+}
+
+/// The error criterion's shading error of leaf `t` seen from `eye` (pinhole): the largest
+/// angle between the normal the leaf shows (its corner normals interpolated) and the limit
+/// normal, at the limit points of its three edge points, each compared where the line of
+/// sight through it meets the flat triangle. `None` unless the scheme is Loop and the leaf's
+/// own fans are complete (the criterion then falls back on the normals' spread).
+///
+/// # Panics
+///
+/// If `t` is not a triangle of `h`.
+pub fn shading_error(h: &Hierarchy, t: u32, eye: DVec3) -> Option<f64> {
+    let mut patch = Patch::default();
+    if !patch.gather(h, t) {
+        return None;
+    }
+    let sight = |q: DVec3| (q - eye).normalize_or_zero();
+    midpoint_normal_error(h, &h.tris[t as usize], &mut patch, sight, &mut Vec::new())
 }
 
 /// Whether the error criterion holds leaf `t` to its silhouette tolerance for the eye at
@@ -131,21 +145,25 @@ fn on_silhouette(t: &Tri, cone: &NormalCone, sight: [DVec3; 3]) -> bool {
 /// - `G(t)` above `silhouette_pixels` where the leaf may turn edge-on to the frame's rays
 ///   or has a crease or boundary edge, above `geometry_pixels` elsewhere;
 /// - for a leaf with a corner on a crease, a size above `terminator_pixels`;
-/// - for a leaf larger than `shading_pixels` that a light may reach (any leaf, when no
-///   lights are given), a normal spread above `normal_degrees`;
+/// - for a Loop leaf longer than a pixel that a light may reach (any leaf, when no lights
+///   are given) and whose own fans are complete, a shown normal off the limit normal at its
+///   edge points by more than `shading_degrees` (weighted by the shading's sensitivity,
+///   [`shading_sensitivity`]), or a spread above [`SPREAD_CAP_DEGREES`]; for other such
+///   leaves, a normal spread above `normal_degrees` (growing below `shading_pixels`);
 /// - for a leaf that may turn edge-on to a light, a size above `terminator_pixels` or `G(t)`
 ///   above `silhouette_pixels`.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn shows_error<V: View>(
     h: &Hierarchy,
-    t: &Tri,
-    at: &Tri,
+    leaf: u32,
+    source: u32,
     patch: &mut Patch,
     c: &ErrorCriterion,
     view: &V,
     pixel: f64,
     scratch: &mut Vec<DVec3>,
 ) -> bool {
+    let (t, at) = (&h.tris[leaf as usize], &h.tris[source as usize]);
     let Some(cone) = NormalCone::of(h, t, at, patch) else {
         return true;
     };
@@ -160,7 +178,7 @@ pub(crate) fn shows_error<V: View>(
     } else {
         tolerance
     };
-    let Some(g) = geometric_bound(h, t, at, patch, scratch, least * pixel) else {
+    let Some(g) = geometric_bound(h, leaf, source, patch, scratch, least * pixel) else {
         return true;
     };
     if g > tolerance * pixel {
@@ -185,9 +203,26 @@ pub(crate) fn shows_error<V: View>(
         Scheme::Loop => (c.shading_pixels * pixel / size).max(1.0),
         Scheme::Butterfly => BUTTERFLY_SPREAD,
     };
-    let allowed = c.normal_degrees.to_radians() * growth;
-    if lit && size > pixel && cone.spread > allowed {
-        return true;
+    if lit && size > pixel {
+        if h.scheme == Scheme::Loop && leaf == source {
+            // The normals shown against the limit's, where the leaf's own fans give its edge
+            // points, weighted by how much a normal's error shows under the lights; the
+            // spread only as a cap, for features between the edge points.
+            if cone.spread > SPREAD_CAP_DEGREES.to_radians() {
+                return true;
+            }
+            let weight = if c.lights.is_empty() {
+                1.0
+            } else {
+                shading_sensitivity(&cone, &c.lights)
+            };
+            let error = midpoint_normal_error(h, t, patch, |q| view.sight(q), scratch);
+            if error.is_none_or(|e| e * INTERIOR * weight > c.shading_degrees.to_radians()) {
+                return true;
+            }
+        } else if cone.spread > c.normal_degrees.to_radians() * growth {
+            return true;
+        }
     }
     // On a light's terminator the leaf draws the shading's edge and casts a shadow's edge.
     on_terminator && (size > c.terminator_pixels * pixel || g > c.silhouette_pixels * pixel)
@@ -199,6 +234,15 @@ pub(crate) fn shows_error<V: View>(
 /// from the paper criterion's image, 1° 0.0042 %; on the butterfly cube of `cube-blob`, 1°
 /// leaves 0.052 %, 0.5° 0.0051 %).
 const BUTTERFLY_SPREAD: f64 = 1.0 / 6.0;
+
+/// A Loop leaf whose corner normals spread wider than this is split whatever its edge points
+/// say: three samples could miss a bump between them.
+const SPREAD_CAP_DEGREES: f64 = 20.0;
+
+/// The largest error of a linearly interpolated quadratic field over a triangle is at most
+/// 4/3 of its largest error at the edge midpoints (at the centroid when the three are
+/// equal): the factor from the edge points' error to the leaf's.
+const INTERIOR: f64 = 4.0 / 3.0;
 
 /// Whether the patch whose corner fans `patch` holds faces wholly away from `eye`: the cone
 /// of the unit normals of the control faces around its corners (axis `a`, half-angle `θ`)
@@ -370,8 +414,8 @@ impl<R: RaySet> Predicate<R> {
                 |(patch, scratch), &t| {
                     let tri = &h.tris[t as usize];
                     let parent_rays = rays.of_parent(tri)?;
-                    let (volume, at) = volume_and_source(h, t, patch);
-                    let at = &h.tris[at as usize];
+                    let (volume, source) = volume_and_source(h, t, patch);
+                    let at = &h.tris[source as usize];
                     let hidden = cull && faces_away(h, patch, &volume, eye);
                     match criterion {
                         Criterion::Paper if hidden => return None,
@@ -387,15 +431,15 @@ impl<R: RaySet> Predicate<R> {
                                     .is_none_or(|cone| cone.on_terminator(&c.lights))
                                     && geometric_bound(
                                         h,
-                                        tri,
-                                        at,
+                                        t,
+                                        source,
                                         patch,
                                         scratch,
                                         c.silhouette_pixels * pixel,
                                     )
                                     .is_none_or(|g| g > c.silhouette_pixels * pixel)
                             } else {
-                                shows_error(h, tri, at, patch, c, view, pixel, scratch)
+                                shows_error(h, t, source, patch, c, view, pixel, scratch)
                             };
                             if !shows {
                                 return None;

@@ -88,6 +88,38 @@ fn max_level_for(m: &HalfEdgeMesh) -> u8 {
     }
 }
 
+/// Checks that every corner of every triangle of `r`'s hierarchy has the position uniform
+/// subdivision gives it at its level (to 1e-12 of the mesh size); returns the number checked.
+fn assert_vertices_are_uniforms(
+    name: &str,
+    mesh: &HalfEdgeMesh,
+    scheme: Scheme,
+    r: &AdaptiveRefiner,
+    deepest: u8,
+) -> usize {
+    let h = r.hierarchy();
+    h.validate().unwrap_or_else(|e| panic!("{name}: {e}"));
+    let u = refine_uniform(mesh, scheme, usize::from(deepest), &Creases::none());
+    let scale = bbox(mesh).1;
+    let mut checked = 0;
+    for (t, tri) in h.tris() {
+        let level = &u.levels()[usize::from(tri.level())].mesh;
+        let f = h.canonical_index(t);
+        let want = level.face_vertices(subtrace_mesh::FaceId(f as u32));
+        for (&lv, &w) in tri.corners().iter().zip(&want) {
+            let got = h.position(lv).unwrap();
+            let exp = level.position(w);
+            assert!(
+                (got - exp).length() <= 1e-12 * scale,
+                "{name} {scheme:?} tri {t} level {}: {got} vs {exp}",
+                tri.level()
+            );
+            checked += 1;
+        }
+    }
+    checked
+}
+
 #[test]
 fn every_vertex_the_hierarchy_makes_is_uniform_subdivisions_vertex() {
     for scheme in [Scheme::Loop, Scheme::Butterfly] {
@@ -97,34 +129,48 @@ fn every_vertex_the_hierarchy_makes_is_uniform_subdivisions_vertex() {
             let view = random_view(&mesh, 7, 96);
             let mut r = refiner(&mesh, scheme, max_level);
             let stats = r.refine(&&view);
-            let h = r.hierarchy();
-            h.validate().unwrap_or_else(|e| panic!("{name}: {e}"));
-            let u = refine_uniform(
-                &mesh,
-                scheme,
-                usize::from(stats.deepest_level),
-                &Creases::none(),
-            );
-            let scale = bbox(&mesh).1;
-            let mut checked = 0;
-            for (t, tri) in h.tris() {
-                let level = &u.levels()[usize::from(tri.level())].mesh;
-                let f = h.canonical_index(t);
-                let want = level.face_vertices(subtrace_mesh::FaceId(f as u32));
-                for (&lv, &w) in tri.corners().iter().zip(&want) {
-                    let got = h.position(lv).unwrap();
-                    let exp = level.position(w);
-                    assert!(
-                        (got - exp).length() <= 1e-12 * scale,
-                        "{name} {scheme:?} tri {t} level {}: {got} vs {exp}",
-                        tri.level()
-                    );
-                    checked += 1;
-                }
-            }
+            let checked =
+                assert_vertices_are_uniforms(name, &mesh, scheme, &r, stats.deepest_level);
             assert!(
                 checked > 3 * mesh.num_faces(),
                 "{name}: it refined something"
+            );
+        }
+    }
+}
+
+#[test]
+fn without_local_areas_the_closure_alone_keeps_every_invariant_with_fewer_triangles() {
+    // Selected leaves split alone: their neighbours are split only when the existence rule
+    // needs them, for a child selected in turn.
+    for scheme in [Scheme::Loop, Scheme::Butterfly] {
+        for name in ["bunny", "cube", "teapot", "mech-holes-shark"] {
+            let mesh = load(name);
+            let view = random_view(&mesh, 11, 96);
+            let run = |local_areas| {
+                let options = AdaptiveOptions {
+                    max_level: max_level_for(&mesh),
+                    local_areas,
+                    ..AdaptiveOptions::default()
+                };
+                let mut r = AdaptiveRefiner::new(&mesh, scheme, &Creases::none(), options);
+                let stats = r.refine(&&view);
+                (r, stats)
+            };
+            let (with, _) = run(true);
+            let (without, stats) = run(false);
+            assert_vertices_are_uniforms(name, &mesh, scheme, &without, stats.deepest_level);
+            assert!(
+                stats.iterations.iter().all(|it| it.redundancy == 0)
+                    && without.leaf_count() < with.leaf_count(),
+                "{name} {scheme:?}: {} leaves without local areas, {} with",
+                without.leaf_count(),
+                with.leaf_count()
+            );
+            let defects = without.tessellate().edge_defects();
+            assert!(
+                defects.1 == 0 && (!mesh.is_closed() || defects.0 == 0),
+                "{name} {scheme:?}: {defects:?}"
             );
         }
     }

@@ -2,7 +2,9 @@
 //! levels 0..3, every vertex of uniform subdivision five levels deeper that descends from
 //! `t` lies inside `B(t)`. Zero violations over at least 10^5 checks, per scheme; the same on
 //! the shipped meshes (valence up to 16) and for leaves whose volume comes from an ancestor's
-//! 1-ring. And the ray interval of a volume against points sampled along the ray.
+//! 1-ring. The error criterion's bounds the same way: `G(t)`, the silhouette test, and the
+//! shading error against uniform subdivision's limit points and normals. And the ray
+//! interval of a volume against points sampled along the ray.
 
 use glam::DVec3;
 use proptest::prelude::*;
@@ -476,4 +478,81 @@ proptest! {
         let (edge_on, missed) = check_silhouettes(&mesh, &r, eye, 5);
         prop_assert!(missed == 0, "{missed} of {edge_on} edge-on leaves missed from {eye}");
     }
+}
+
+/// The shading error the criterion reads (`predicate::shading_error`) against the same
+/// quantity made from uniform subdivision one level deeper: the limit points and normals of
+/// the level-`k + 1` vertices of each level-`k` leaf (its corners and edge points), the
+/// corner normals interpolated where the line of sight through each edge point's limit
+/// meets the flat triangle. Returns the number of leaves compared.
+fn check_shading_error(mesh: &HalfEdgeMesh, level: u8, eye: DVec3) -> usize {
+    let r = refined_everywhere(mesh, Scheme::Loop, &Creases::none(), level);
+    let h = r.hierarchy();
+    let u = refine_uniform(mesh, Scheme::Loop, usize::from(level + 1), &Creases::none());
+    let fine = &u.finest().mesh;
+    let (limit, normals) = (u.limit_positions(), u.normals());
+    let mut checked = 0;
+    for (t, tri) in h.leaves() {
+        let Some(got) = predicate::shading_error(h, t, eye) else {
+            continue;
+        };
+        // Children 0–2 hold the corners (canonical layout: [a, ab, ca], [ab, b, bc],
+        // [ca, bc, c]); the edge points are ab, bc, ca.
+        let f = 4 * h.canonical_index(t);
+        let child = |i: u64| fine.face_vertices(FaceId((f + i) as u32));
+        let (c0, c1, c2) = (child(0), child(1), child(2));
+        let corners = [c0[0], c1[1], c2[2]].map(|v| v.idx());
+        let edges = [c0[1], c1[2], c0[2]].map(|v| v.idx());
+        let p = corners.map(|v| limit[v]);
+        let n = (p[1] - p[0]).cross(p[2] - p[0]);
+        let area2 = n.length();
+        let n = n / area2;
+        let mut want: f64 = 0.0;
+        for &e in &edges {
+            let (pe, ne) = (limit[e], normals[e]);
+            let d = (pe - eye).normalize();
+            // Edge-on, the limit point itself (as the criterion does).
+            let q = if n.dot(d).abs() > 1e-3 {
+                pe + d * (n.dot(p[0] - pe) / n.dot(d))
+            } else {
+                pe
+            };
+            let bary = |a: DVec3, b: DVec3| (b - a).cross(q - a).dot(n) / area2;
+            let shown = (normals[corners[0]] * bary(p[1], p[2])
+                + normals[corners[1]] * bary(p[2], p[0])
+                + normals[corners[2]] * bary(p[0], p[1]))
+            .normalize();
+            want = want.max(shown.angle_between(ne));
+        }
+        assert!(
+            (got - want).abs() <= 1e-7 * want.max(1e-3),
+            "leaf {t} (level {}): the criterion reads {got:e}, uniform subdivision gives {want:e}",
+            tri.level()
+        );
+        checked += 1;
+    }
+    checked
+}
+
+proptest! {
+    #![proptest_config(proptest_config(16))]
+
+    #[test]
+    fn the_shading_error_is_uniform_subdivisions_one_level_deeper(
+        soup in random_mesh(),
+        level in 0u8..3,
+        eye in (-6.0f64..6.0, -6.0f64..6.0, 3.0f64..8.0),
+    ) {
+        let mesh = build(&soup);
+        check_shading_error(&mesh, level, DVec3::new(eye.0, eye.1, eye.2));
+    }
+}
+
+#[test]
+fn the_shading_error_is_compared_on_the_shipped_meshes() {
+    let mut total = 0;
+    for name in ["teapot", "cube", "icosahedron", "octahedron"] {
+        total += check_shading_error(&shipped(name), 2, DVec3::new(3.0, 40.0, 70.0));
+    }
+    assert!(total > 1000, "{total} leaves compared");
 }
