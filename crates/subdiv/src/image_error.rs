@@ -8,7 +8,10 @@
 //!   tessellated), in world units (`geometric_bound`);
 //! - **the normal cone** (`NormalCone`): the smooth corner normals and the flat one, their
 //!   spread, and whether a set of directions (the lines of sight, or the directions to a
-//!   light) may turn the leaf edge-on — a silhouette, or a light's terminator.
+//!   light) may turn the leaf edge-on — a silhouette, or a light's terminator;
+//! - **the shading error** (`midpoint_normal_error`, Loop): how far the normal the leaf
+//!   shows is from the limit normal at its edge points, compared where one pixel sees both,
+//!   and how much such an error shows under the lights (`shading_sensitivity`).
 
 use glam::DVec3;
 
@@ -61,7 +64,7 @@ pub struct ErrorCriterion {
     pub shading_pixels: f64,
     /// The largest angle between the normal a lit Loop leaf shows and the limit normal, at
     /// its edge points, on a surface lit at 60° (more where the shading is less sensitive,
-    /// less where it is more: [`shading_sensitivity`]), in degrees. Default 0.25.
+    /// less where it is more: [`shading_sensitivity`]), in degrees. Default 0.22.
     pub shading_degrees: f64,
     /// Lights whose terminators are refined. Default none.
     pub lights: Vec<LightSource>,
@@ -79,7 +82,7 @@ impl Default for ErrorCriterion {
             geometry_pixels: 0.3,
             normal_degrees: 3.0,
             shading_pixels: 4.0,
-            shading_degrees: 0.25,
+            shading_degrees: 0.22,
             lights: Vec::new(),
             terminator_pixels: 1.0,
             silhouette_pixels: 0.02,
