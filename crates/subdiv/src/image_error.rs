@@ -69,8 +69,11 @@ pub struct ErrorCriterion {
     /// Lights whose terminators are refined. Default none.
     pub lights: Vec<LightSource>,
     /// Leaves straddling a terminator are split while larger than this many pixels.
-    /// Default 1.
+    /// Default 2.
     pub terminator_pixels: f64,
+    /// Leaves with a corner on a crease are split while larger than this many pixels.
+    /// Default 1.
+    pub crease_pixels: f64,
     /// `G(t)` allowed where the leaf may turn edge-on to the eye (on a silhouette), in
     /// pixels. Default 0.02.
     pub silhouette_pixels: f64,
@@ -84,7 +87,8 @@ impl Default for ErrorCriterion {
             shading_pixels: 4.0,
             shading_degrees: 0.22,
             lights: Vec::new(),
-            terminator_pixels: 1.0,
+            terminator_pixels: 2.0,
+            crease_pixels: 1.0,
             silhouette_pixels: 0.02,
         }
     }

@@ -144,7 +144,7 @@ fn on_silhouette(t: &Tri, cone: &NormalCone, sight: [DVec3; 3]) -> bool {
 ///
 /// - `G(t)` above `silhouette_pixels` where the leaf may turn edge-on to the frame's rays
 ///   or has a crease or boundary edge, above `geometry_pixels` elsewhere;
-/// - for a leaf with a corner on a crease, a size above `terminator_pixels`;
+/// - for a leaf with a corner on a crease, a size above `crease_pixels`;
 /// - for a Loop leaf longer than a pixel that a light may reach (any leaf, when no lights
 ///   are given) and whose own fans are complete, a shown normal off the limit normal at its
 ///   edge points by more than `shading_degrees` (weighted by the shading's sensitivity,
@@ -192,7 +192,7 @@ pub(crate) fn shows_error<V: View>(
         let open = |j: usize| f.boundary && (j == 0 || j + 1 == f.ring.len());
         f.crease.iter().enumerate().any(|(j, &c)| c && !open(j))
     });
-    if crease_corner && size > c.terminator_pixels * pixel {
+    if crease_corner && size > c.crease_pixels * pixel {
         return true;
     }
     let lit = c.lights.is_empty() || c.lights.iter().any(|l| cone.faces(cone.towards(l)));
@@ -424,8 +424,9 @@ impl<R: RaySet> Predicate<R> {
                             let pixel = view.pixel_size(&volume);
                             // A leaf facing away from the eye is seen only through the
                             // edge of the shadow it casts, if it lies on a light's
-                            // terminator: its distance from the limit surface, as on a
-                            // silhouette, is all that shows.
+                            // terminator: its distance from the limit surface moves that
+                            // edge on the surface it falls on, which is held to the
+                            // tolerance of a surface facing the eye.
                             let shows = if hidden {
                                 NormalCone::of(h, tri, at, patch)
                                     .is_none_or(|cone| cone.on_terminator(&c.lights))
@@ -435,9 +436,9 @@ impl<R: RaySet> Predicate<R> {
                                         source,
                                         patch,
                                         scratch,
-                                        c.silhouette_pixels * pixel,
+                                        c.geometry_pixels * pixel,
                                     )
-                                    .is_none_or(|g| g > c.silhouette_pixels * pixel)
+                                    .is_none_or(|g| g > c.geometry_pixels * pixel)
                             } else {
                                 shows_error(h, t, source, patch, c, view, pixel, scratch)
                             };

@@ -632,13 +632,14 @@ fn with_no_pixel_size_the_error_criterion_is_uniform_subdivision() {
 }
 
 #[test]
-fn every_leaf_on_a_lights_terminator_is_as_close_as_a_silhouette_with_culling_or_without() {
+fn every_leaf_on_a_lights_terminator_is_held_to_its_tolerance_with_culling_or_without() {
     use subtrace_subdiv::predicate::geometric_error;
     use subtrace_subdiv::{Criterion, ErrorCriterion, LightSource};
     // The leaves on a light's terminator draw the shading's edge and cast the edges of
-    // shadows, which the eye sees even where the leaf faces away: whether back faces are
-    // culled or not, each such leaf that some frame ray reaches ends within the silhouette
-    // tolerance of its limit patch. Terminator leaves are found independently, by the
+    // shadows, which the eye sees even where the leaf faces away: each such leaf that some
+    // frame ray reaches ends within the silhouette tolerance of its limit patch, or, if it
+    // faces away from the eye and back faces are culled, within the tolerance of a surface
+    // facing the eye (it shows only as the edge of its shadow). Terminator leaves are found independently, by the
     // limit normals of uniform subdivision five levels below them.
     let towards = DVec3::new(0.3, 1.0, -0.6).normalize();
     let build = |s: fx::Soup| {
@@ -689,18 +690,30 @@ fn every_leaf_on_a_lights_terminator_is_as_close_as_a_silhouette_with_culling_or
             let span = 1u64 << (2 * (deep - tri.level()));
             let f = h.canonical_index(t);
             let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+            let mut seen = false;
+            let eye = (&view).eye();
             for g in f * span..(f + 1) * span {
                 for v in fine.face_vertices(subtrace_mesh::FaceId(g as u32)) {
-                    let d = normals[v.idx()].normalize_or_zero().dot(towards);
+                    let n = normals[v.idx()].normalize_or_zero();
+                    let d = n.dot(towards);
                     lo = lo.min(d);
                     hi = hi.max(d);
+                    seen |= n.dot(eye - fine.position(v)) > 0.0;
                 }
             }
             checked += 1;
             if lo < -1e-6 && hi > 1e-6 {
                 on_terminator += 1;
                 let g = geometric_error(h, t).expect("a flat triangle");
-                let allowed = c.silhouette_pixels * (&view).pixel_size(&volume);
+                // A leaf the eye may see is held to the silhouette tolerance; one culled
+                // (some deep normal faces the eye only if culling erred) casts the shadow's
+                // edge alone, held to the tolerance of a surface facing the eye.
+                let tolerance = if seen || !cull {
+                    c.silhouette_pixels
+                } else {
+                    c.geometry_pixels
+                };
+                let allowed = tolerance * (&view).pixel_size(&volume);
                 assert!(
                     g <= allowed,
                     "{name} (culling {cull}): leaf {t} (level {}) on the terminator with G = {g:e} > {allowed:e}",
