@@ -326,7 +326,7 @@ mod tests {
             subtrace_subdiv::Criterion::Error(c) => c,
             other => panic!("{other:?}"),
         };
-        assert_eq!(c.shading_degrees, 0.22);
+        assert_eq!(c.shading_degrees, 0.25);
     }
 
     #[test]

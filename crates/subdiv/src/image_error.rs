@@ -64,7 +64,7 @@ pub struct ErrorCriterion {
     pub shading_pixels: f64,
     /// The largest angle between the normal a lit Loop leaf shows and the limit normal, at
     /// its edge points, on a surface lit at 60° (more where the shading is less sensitive,
-    /// less where it is more: [`shading_sensitivity`]), in degrees. Default 0.22.
+    /// less where it is more: [`shading_sensitivity`]), in degrees. Default 0.25.
     pub shading_degrees: f64,
     /// Lights whose terminators are refined. Default none.
     pub lights: Vec<LightSource>,
@@ -85,7 +85,7 @@ impl Default for ErrorCriterion {
             geometry_pixels: 0.3,
             normal_degrees: 3.0,
             shading_pixels: 4.0,
-            shading_degrees: 0.22,
+            shading_degrees: 0.25,
             lights: Vec::new(),
             terminator_pixels: 2.0,
             crease_pixels: 1.0,
