@@ -114,7 +114,7 @@ fn flat(h: &Hierarchy, tri: &Tri) -> ([DVec3; 3], Option<DVec3>) {
     (p, (p[1] - p[0]).cross(p[2] - p[0]).try_normalize())
 }
 
-/// `G(t)` of leaf `tri`, in world units, from the corner fans `patch` holds of `at` (the
+/// `G(t)` of leaf `t`, in world units, from the corner fans `patch` holds of `at` (the
 /// leaf itself or its nearest ancestor whose fans are complete). `None` when the bound
 /// cannot be made here (a degenerate flat triangle, or butterfly fans missing): split.
 ///
@@ -127,7 +127,8 @@ fn flat(h: &Hierarchy, tri: &Tri) -> ([DVec3; 3], Option<DVec3>) {
 /// edge points of every level-`k + 1` edge at one of them, all made from the corner fans
 /// (`two_levels_down`; smooth interior fans only). The leaf's patch is part of `at`'s, so
 /// its distance to the leaf's flat plane is at most the smaller of the two rings' largest
-/// distances. Butterfly: the largest distance of the six level-`k + 1` points of `at` plus
+/// distances; below an ancestor, only the grandchildren's rings of the child that holds the
+/// leaf are needed ([`Part`]). Butterfly: the largest distance of the six level-`k + 1` points of `at` plus
 /// the volume's growth, twice its 1-ring's largest detail (`crate::bounds`).
 ///
 /// `enough`: a bound at most this large is returned without making the second set (the
@@ -245,8 +246,9 @@ impl Part {
     }
 }
 
-/// Loop: the largest `dist` over the level-`k + 2` 1-rings of `at`'s sixteen grandchildren
-/// (see [`geometric_bound`]), from `at`'s corner fans, the level-`k + 1` vertex points of
+/// Loop: the largest `dist` over the level-`k + 2` 1-rings of `at`'s sixteen grandchildren,
+/// or of the four in `part` of it (see [`geometric_bound`] and [`Part`]), from `at`'s corner
+/// fans, the level-`k + 1` vertex points of
 /// its corners (`corners`) and the edge points of every edge at corner `i` in ring order
 /// (`rings[i]`). `None` unless every fan is interior and smooth (no crease edge), where
 /// every level-`k + 1` vertex but the corners has valence 6.
