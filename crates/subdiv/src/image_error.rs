@@ -64,7 +64,8 @@ pub struct ErrorCriterion {
     pub shading_pixels: f64,
     /// The largest angle between the normal a lit Loop leaf shows and the limit normal, at
     /// its edge points, on a surface lit at 60° (more where the shading is less sensitive,
-    /// less where it is more: [`shading_sensitivity`]), in degrees. Default 0.25.
+    /// less where it is more: `docs/algorithm.md`, "The error criterion"), in degrees.
+    /// Default 0.25.
     pub shading_degrees: f64,
     /// Lights whose terminators are refined. Default none.
     pub lights: Vec<LightSource>,
