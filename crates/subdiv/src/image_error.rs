@@ -474,6 +474,15 @@ impl NormalCone {
         self.corners.map(|p| light.towards(p))
     }
 
+    /// Whether every normal of the cone, widened by its margin, points along `dirs` (one
+    /// direction per corner): with the lines of sight, the leaf faces wholly away from the eye.
+    pub(crate) fn turned_away(&self, dirs: [DVec3; 3]) -> bool {
+        let margin = self.margin();
+        self.normals[..self.len]
+            .iter()
+            .all(|n| dirs.iter().all(|d| n.dot(*d) > margin))
+    }
+
     /// Whether the leaf may lie on the terminator of one of `lights`: turn edge-on to it.
     pub(crate) fn on_terminator(&self, lights: &[LightSource]) -> bool {
         lights.iter().any(|l| self.edge_on(self.towards(l)))

@@ -244,6 +244,27 @@ const SPREAD_CAP_DEGREES: f64 = 20.0;
 /// equal): the factor from the edge points' error to the leaf's.
 const INTERIOR: f64 = 4.0 / 3.0;
 
+/// Whether leaf `tri`, whose volume is `volume` and whose source triangle's fans `patch`
+/// holds (`at`: the leaf or an ancestor), faces wholly away from the eye of `view`: by the
+/// cone of its control faces ([`faces_away`]), or by its normal cone (the limit normals at
+/// its corners and its flat normal, widened by a quarter of their spread, as the silhouette
+/// test reads them), every normal turned away along the lines of sight to its corners. The
+/// second is the silhouette test's estimate: a leaf it does not find edge-on has limit
+/// normals of one sign against the lines of sight (`tests/bounds.rs`), and here that sign is
+/// away; it culls the many coarse leaves whose control cone is too wide to decide.
+fn back_facing<V: View>(
+    h: &Hierarchy,
+    tri: &Tri,
+    at: &Tri,
+    patch: &mut Patch,
+    volume: &BoundingVolume,
+    view: &V,
+) -> bool {
+    faces_away(h, patch, volume, view.eye())
+        || NormalCone::of(h, tri, at, patch)
+            .is_some_and(|cone| cone.turned_away(cone.corners.map(|p| view.sight(p))))
+}
+
 /// Whether the patch whose corner fans `patch` holds faces wholly away from `eye`: the cone
 /// of the unit normals of the control faces around its corners (axis `a`, half-angle `θ`)
 /// and the cone of directions from the eye to its volume (axis `v`, half-angle `φ`) satisfy
@@ -416,7 +437,14 @@ impl<R: RaySet> Predicate<R> {
                     let parent_rays = rays.of_parent(tri)?;
                     let (volume, source) = volume_and_source(h, t, patch);
                     let at = &h.tris[source as usize];
-                    let hidden = cull && faces_away(h, patch, &volume, eye);
+                    // The paper's criterion culls by the control faces alone: culled, its
+                    // leaves are not refined even where they cast a shadow's edge, and the
+                    // normal cone would leave more of those coarse.
+                    let hidden = cull
+                        && match criterion {
+                            Criterion::Paper => faces_away(h, patch, &volume, eye),
+                            Criterion::Error(_) => back_facing(h, tri, at, patch, &volume, view),
+                        };
                     match criterion {
                         Criterion::Paper if hidden => return None,
                         Criterion::Paper => {}
@@ -466,5 +494,90 @@ impl<R: RaySet> Predicate<R> {
             }
         }
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{AdaptiveOptions, AdaptiveRefiner, Creases, EverythingView, refine_uniform};
+    use subtrace_fixtures as fx;
+    use subtrace_mesh::{BuildOptions, FaceId, HalfEdgeMesh};
+
+    #[test]
+    fn a_leaf_found_back_facing_faces_away_three_levels_deeper() {
+        // Every leaf of a mesh refined to level 2, seen from random eyes: where
+        // `back_facing` says it faces away, every limit normal of uniform subdivision three
+        // levels below it points away from the eye. Both of its tests are estimates; this
+        // is their check, and the normal cone must cull leaves the control cone refuses.
+        let soups = [
+            fx::perturbed(fx::icosphere(1), 3, 0.2),
+            fx::perturbed(fx::torus(8, 5), 4, 0.1),
+        ];
+        let (mut by_cone, mut checked) = (0, 0);
+        for soup in soups {
+            let (mesh, _) =
+                HalfEdgeMesh::build(&soup.positions, &soup.triangles, &BuildOptions::default())
+                    .unwrap();
+            let level = 2u8;
+            let mut r = AdaptiveRefiner::new(
+                &mesh,
+                Scheme::Loop,
+                &Creases::none(),
+                AdaptiveOptions {
+                    max_level: level,
+                    ..AdaptiveOptions::default()
+                },
+            );
+            r.refine(&EverythingView {
+                eye: DVec3::splat(1e3),
+                epsilon: 0.0,
+            });
+            let h = r.hierarchy();
+            let deep = 3u8;
+            let u = refine_uniform(
+                &mesh,
+                Scheme::Loop,
+                usize::from(level + deep),
+                &Creases::none(),
+            );
+            let (limit, normals) = (u.limit_positions(), u.normals());
+            let fine = &u.finest().mesh;
+            let mut rng = fx::Rng::new(5);
+            let mut patch = Patch::default();
+            for _ in 0..6 {
+                let dir = DVec3::new(rng.unit() - 0.5, rng.unit() - 0.5, rng.unit() - 0.5);
+                let view = EverythingView {
+                    eye: dir.normalize() * (3.0 + 6.0 * rng.unit()),
+                    epsilon: 1e-3,
+                };
+                for (t, tri) in h.leaves() {
+                    let (volume, source) = volume_and_source(h, t, &mut patch);
+                    let at = &h.tris[source as usize];
+                    let control = faces_away(h, &patch, &volume, view.eye);
+                    if !back_facing(h, tri, at, &mut patch, &volume, &view) {
+                        continue;
+                    }
+                    by_cone += usize::from(!control);
+                    let span = 1u64 << (2 * deep);
+                    let f = h.canonical_index(t);
+                    for g in f * span..(f + 1) * span {
+                        for v in fine.face_vertices(FaceId(g as u32)) {
+                            let (p, n) = (limit[v.idx()], normals[v.idx()]);
+                            assert!(
+                                n.dot(p - view.eye) > 0.0,
+                                "leaf {t} found back-facing from {}, yet its surface faces the eye at {p}",
+                                view.eye
+                            );
+                            checked += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert!(
+            by_cone > 20 && checked > 10_000,
+            "{by_cone} by the normal cone, {checked} checks"
+        );
     }
 }
