@@ -138,8 +138,9 @@ fn on_silhouette(t: &Tri, cone: &NormalCone, sight: [DVec3; 3]) -> bool {
     (0..3).any(|j| t.is_crease(j) || t.is_boundary(j)) || cone.edge_on(sight)
 }
 
-/// Whether leaf `t` shows an error above `c`'s tolerances, one pixel being `pixel` world
-/// units at its volume's nearest point; `at` is the triangle whose fans `patch` holds
+/// Whether leaf `t`, whose normal cone is `cone`, shows an error above `c`'s tolerances, one
+/// pixel being `pixel` world units at its volume's nearest point; `at` is the triangle whose
+/// fans `patch` holds
 /// (`crate::image_error`, `docs/algorithm.md`, "The error criterion"):
 ///
 /// - `G(t)` above `silhouette_pixels` where the leaf may turn edge-on to the frame's rays
@@ -157,17 +158,15 @@ pub(crate) fn shows_error<V: View>(
     h: &Hierarchy,
     leaf: u32,
     source: u32,
+    cone: &NormalCone,
     patch: &mut Patch,
     c: &ErrorCriterion,
     view: &V,
     pixel: f64,
     scratch: &mut Vec<DVec3>,
 ) -> bool {
-    let (t, at) = (&h.tris[leaf as usize], &h.tris[source as usize]);
-    let Some(cone) = NormalCone::of(h, t, at, patch) else {
-        return true;
-    };
-    let tolerance = if on_silhouette(t, &cone, cone.corners.map(|p| view.sight(p))) {
+    let t = &h.tris[leaf as usize];
+    let tolerance = if on_silhouette(t, cone, cone.corners.map(|p| view.sight(p))) {
         c.silhouette_pixels
     } else {
         c.geometry_pixels
@@ -214,7 +213,7 @@ pub(crate) fn shows_error<V: View>(
             let weight = if c.lights.is_empty() {
                 1.0
             } else {
-                shading_sensitivity(&cone, &c.lights)
+                shading_sensitivity(cone, &c.lights)
             };
             let error = midpoint_normal_error(h, t, patch, |q| view.sight(q), scratch);
             if error.is_none_or(|e| e * INTERIOR * weight > c.shading_degrees.to_radians()) {
@@ -244,25 +243,24 @@ const SPREAD_CAP_DEGREES: f64 = 20.0;
 /// equal): the factor from the edge points' error to the leaf's.
 const INTERIOR: f64 = 4.0 / 3.0;
 
-/// Whether leaf `tri`, whose volume is `volume` and whose source triangle's fans `patch`
-/// holds (`at`: the leaf or an ancestor), faces wholly away from the eye of `view`: by the
-/// cone of its control faces ([`faces_away`]), or by its normal cone (the limit normals at
-/// its corners and its flat normal, widened by a quarter of their spread, as the silhouette
-/// test reads them), every normal turned away along the lines of sight to its corners. The
+/// Whether the leaf whose volume is `volume`, whose source triangle's fans `patch` holds and
+/// whose normal cone is `cone` (if it could be made) faces wholly away from the eye of
+/// `view`: by the cone of its control faces ([`faces_away`]), or by its normal cone (the
+/// limit normals at its corners and its flat normal, widened by a quarter of their spread,
+/// as the silhouette test reads them), every normal turned away along the lines of sight to
+/// its corners. The
 /// second is the silhouette test's estimate: a leaf it does not find edge-on has limit
 /// normals of one sign against the lines of sight (`tests/bounds.rs`), and here that sign is
 /// away; it culls the many coarse leaves whose control cone is too wide to decide.
 fn back_facing<V: View>(
     h: &Hierarchy,
-    tri: &Tri,
-    at: &Tri,
-    patch: &mut Patch,
+    patch: &Patch,
+    cone: Option<&NormalCone>,
     volume: &BoundingVolume,
     view: &V,
 ) -> bool {
     faces_away(h, patch, volume, view.eye())
-        || NormalCone::of(h, tri, at, patch)
-            .is_some_and(|cone| cone.turned_away(cone.corners.map(|p| view.sight(p))))
+        || cone.is_some_and(|cone| cone.turned_away(cone.corners.map(|p| view.sight(p))))
 }
 
 /// Whether the patch whose corner fans `patch` holds faces wholly away from `eye`: the cone
@@ -440,15 +438,17 @@ impl<R: RaySet> Predicate<R> {
                     // The paper's criterion culls by the control faces alone: culled, its
                     // leaves are not refined even where they cast a shadow's edge, and the
                     // normal cone would leave more of those coarse.
-                    let hidden = cull
-                        && match criterion {
-                            Criterion::Paper => faces_away(h, patch, &volume, eye),
-                            Criterion::Error(_) => back_facing(h, tri, at, patch, &volume, view),
-                        };
                     match criterion {
-                        Criterion::Paper if hidden => return None,
+                        Criterion::Paper if cull && faces_away(h, patch, &volume, eye) => {
+                            return None;
+                        }
                         Criterion::Paper => {}
                         Criterion::Error(c) => {
+                            // The normal cone, made once: culling, the terminator and the
+                            // error rules all read it.
+                            let cone = NormalCone::of(h, tri, at, patch);
+                            let hidden =
+                                cull && back_facing(h, patch, cone.as_ref(), &volume, view);
                             let pixel = view.pixel_size(&volume);
                             // A leaf facing away from the eye is seen only through the
                             // edge of the shadow it casts, if it lies on a light's
@@ -456,7 +456,7 @@ impl<R: RaySet> Predicate<R> {
                             // edge on the surface it falls on, which is held to the
                             // tolerance of a surface facing the eye.
                             let shows = if hidden {
-                                NormalCone::of(h, tri, at, patch)
+                                cone.as_ref()
                                     .is_none_or(|cone| cone.on_terminator(&c.lights))
                                     && geometric_bound(
                                         h,
@@ -468,7 +468,10 @@ impl<R: RaySet> Predicate<R> {
                                     )
                                     .is_none_or(|g| g > c.geometry_pixels * pixel)
                             } else {
-                                shows_error(h, t, source, patch, c, view, pixel, scratch)
+                                // A leaf whose cone cannot be made is split.
+                                cone.as_ref().is_none_or(|cone| {
+                                    shows_error(h, t, source, cone, patch, c, view, pixel, scratch)
+                                })
                             };
                             if !shows {
                                 return None;
@@ -555,7 +558,8 @@ mod tests {
                     let (volume, source) = volume_and_source(h, t, &mut patch);
                     let at = &h.tris[source as usize];
                     let control = faces_away(h, &patch, &volume, view.eye);
-                    if !back_facing(h, tri, at, &mut patch, &volume, &view) {
+                    let cone = NormalCone::of(h, tri, at, &mut patch);
+                    if !back_facing(h, &patch, cone.as_ref(), &volume, &view) {
                         continue;
                     }
                     by_cone += usize::from(!control);
