@@ -171,14 +171,7 @@ fn measure(case: &Case, dir: &Path, py: &Path) -> anyhow::Result<PeerResult> {
         + &format!("-{}", case.triangles.len());
     let base = dir.join(&stem);
     let file = |ext: &str| PathBuf::from(format!("{}.{ext}.bin", base.display()));
-    let c = &case.camera;
-    let rays: Vec<(Vec3, Vec3)> = (0..c.height)
-        .flat_map(|y| (0..c.width).map(move |x| (x, y)))
-        .map(|(x, y)| {
-            let (o, d) = c.ray(f64::from(x) + 0.5, f64::from(y) + 0.5);
-            (o.as_vec3(), d.as_vec3())
-        })
-        .collect();
+    let rays = case.camera.pixel_centre_rays();
     write_f32(
         &file("vertices"),
         case.positions.iter().map(|p| p.to_array()),

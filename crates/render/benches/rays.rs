@@ -34,13 +34,7 @@ fn bench(c: &mut Criterion) {
     )
     .unwrap();
     // The rays are made once, as `cargo xtask peer` makes them, so the search alone is timed.
-    let rays: Vec<(Vec3, Vec3)> = (0..1080u32)
-        .flat_map(|y| (0..1920u32).map(move |x| (x, y)))
-        .map(|(x, y)| {
-            let (o, d) = view.ray(f64::from(x) + 0.5, f64::from(y) + 0.5);
-            (o.as_vec3(), d.as_vec3())
-        })
-        .collect();
+    let rays = view.pixel_centre_rays();
     let trace_row = |row: &[(Vec3, Vec3)]| {
         row.iter()
             .filter(|(o, d)| bvh.closest_hit(*o, *d, 0.0, f32::INFINITY).is_some())

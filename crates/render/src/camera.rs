@@ -1,7 +1,7 @@
 //! Cameras: pinhole and orthographic, their pixel samples, and their side of adaptive
 //! refinement: the camera is a [`View`] whose rays are the frame's sample rays.
 
-use glam::DVec3;
+use glam::{DVec3, Vec3};
 use subtrace_subdiv::bounds::BoundingVolume;
 use subtrace_subdiv::view::{Rect, restrict_rect};
 use subtrace_subdiv::{RaySet, View};
@@ -149,6 +149,19 @@ impl Camera {
         }
     }
 
+    /// The ray through each pixel's centre, row by row from the top, in `f32` as the ray
+    /// search takes them (one sample per pixel: what `cargo xtask peer` and the rays bench
+    /// trace).
+    pub fn pixel_centre_rays(&self) -> Vec<(Vec3, Vec3)> {
+        (0..self.height)
+            .flat_map(|y| (0..self.width).map(move |x| (x, y)))
+            .map(|(x, y)| {
+                let (o, d) = self.ray(f64::from(x) + 0.5, f64::from(y) + 0.5);
+                (o.as_vec3(), d.as_vec3())
+            })
+            .collect()
+    }
+
     /// The continuous pixel coordinates of `p`, if it is in front of the camera.
     pub fn project(&self, p: DVec3) -> Option<(f64, f64)> {
         let d = p - self.eye;
@@ -271,6 +284,26 @@ impl<'a> View for &'a Camera {
 mod tests {
     use super::*;
     use subtrace_subdiv::View;
+
+    #[test]
+    fn pixel_centre_rays_go_row_by_row_through_the_centres() {
+        let c = Camera::new(
+            DVec3::new(1.0, 2.0, 8.0),
+            DVec3::ZERO,
+            DVec3::Y,
+            Projection::Pinhole { fov_y_deg: 45.0 },
+            7,
+            5,
+        )
+        .unwrap();
+        let rays = c.pixel_centre_rays();
+        assert_eq!(rays.len(), 35);
+        for (i, &(o, d)) in rays.iter().enumerate() {
+            let (x, y) = ((i % 7) as f64 + 0.5, (i / 7) as f64 + 0.5);
+            let (eo, ed) = c.ray(x, y);
+            assert_eq!((o, d), (eo.as_vec3(), ed.as_vec3()), "pixel {i}");
+        }
+    }
 
     #[test]
     fn projection_round_trips_for_both_cameras() {

@@ -220,22 +220,10 @@ impl Part {
             if parent == at {
                 // The canonical layout (`crate::split`): children 0–2 at corners 0–2, with
                 // the edges at that corner; child 3 in the middle, on all three edge points.
-                return match c - h.tris[at as usize].child {
-                    3 => Self {
-                        corners: [false; 3],
-                        edges: [true; 3],
-                    },
-                    i => {
-                        let i = i as usize;
-                        let mut part = Self {
-                            corners: [false; 3],
-                            edges: [false; 3],
-                        };
-                        part.corners[i] = true;
-                        part.edges[i] = true;
-                        part.edges[(i + 2) % 3] = true;
-                        part
-                    }
+                let i = (c - h.tris[at as usize].child) as usize;
+                return Self {
+                    corners: std::array::from_fn(|k| k == i),
+                    edges: std::array::from_fn(|j| i == 3 || j == i || j == (i + 2) % 3),
                 };
             }
             if parent == NONE {
