@@ -7,8 +7,13 @@ use std::time::Instant;
 use anyhow::{Context, anyhow};
 use glam::{DMat3, DVec3};
 use subtrace_mesh::{BuildOptions, HalfEdgeMesh};
-use subtrace_render::{Camera, Film, Projection, RenderMesh, TracedWorld, World};
-use subtrace_subdiv::{AdaptiveRefiner, Creases, Scheme, StopReason, Tessellation, refine_uniform};
+use subtrace_render::{
+    Camera, Change, DepthBounds, Film, OccludedView, Occluder, Projection, RenderMesh, TracedWorld,
+    World,
+};
+use subtrace_subdiv::{
+    AdaptiveRefiner, Creases, Enclosure, Scheme, StopReason, Tessellation, View, refine_uniform,
+};
 
 use crate::exit::CliError;
 use crate::memory::{
@@ -17,8 +22,8 @@ use crate::memory::{
 };
 use crate::mesh_input::load_mesh;
 use crate::progress::Progress;
-use crate::scene::{Mode, ObjectConfig, ProjectionKind, Scene};
-use crate::stats::{ObjectStats, PhaseTimes, RenderStats, peak_memory_bytes};
+use crate::scene::{CriterionKind, Mode, ObjectConfig, ProjectionKind, Scene};
+use crate::stats::{ObjectStats, PhaseTimes, RenderStats, VisibilityStats, peak_memory_bytes};
 
 /// The camera of a scene.
 ///
@@ -265,60 +270,179 @@ fn subdivide(
             (tess, stats)
         }
         Plan::Adaptive { scheme } => {
-            let mirrors = scene.config.objects.iter().any(|o| o.material.mirror > 0.0);
-            let mut options =
-                scene
-                    .config
-                    .subdivision
-                    .adaptive_options(scheme, &scene.lights(), mirrors);
-            let affordable = adaptive_leaves_within(budget.left());
-            let by_budget = affordable < options.max_triangles;
-            options.max_triangles = options.max_triangles.min(affordable);
-            let phase = progress.phase(format!("refine {what}"));
-            let mut r = AdaptiveRefiner::new(mesh, scheme, &creases, options);
-            let mut pass = 0;
-            let st = r.refine_observed(&camera, |_, leaves| {
-                pass += 1;
-                phase.set_message(format!("refine {what}: {pass} passes, {leaves} leaves"));
-            });
+            let mut refining = start_adaptive(scene, index, mesh, scheme, &creases, budget);
+            refining.refine(&camera, usize::MAX, progress);
             times.refine += t0.elapsed().as_secs_f64();
-            phase.set_message(format!("tessellate {what}: {} leaves", st.leaves));
-            let t1 = Instant::now();
-            let tess = r.tessellate();
-            times.tessellate += t1.elapsed().as_secs_f64();
-            drop(phase);
-            budget.planned = budget.planned.saturating_add(
-                (tess.triangles.len() as u64).saturating_mul(ADAPTIVE_RENDER_BYTES_PER_TRIANGLE),
-            );
-            match st.stop {
-                StopReason::Converged => {}
-                StopReason::MaxTriangles if by_budget => eprintln!(
-                    "warning: {}: object {}: refinement stopped at {} leaves by the memory budget ({:.1} GiB: a quarter of this machine's memory, or SUBTRACE_MEMORY_BUDGET_MIB; at about {ADAPTIVE_RENDER_BYTES_PER_TRIANGLE} bytes per triangle); the image is coarser than subdivision.criterion asks",
-                    scene.path.display(),
-                    index + 1,
-                    st.leaves,
-                    gib(budget.bytes)
-                ),
-                stop => eprintln!(
-                    "warning: {}: object {}: refinement stopped by {stop:?} (see subdivision.max_level / max_triangles)",
-                    scene.path.display(),
-                    index + 1,
-                ),
-            }
-            let stats = ObjectStats {
-                mesh: name,
-                base_triangles: st.base_triangles,
-                uniform_triangles_at_deepest: st.uniform_triangles_at_deepest(),
-                triangles: tess.triangles.len(),
-                deepest_level: st.deepest_level,
-                hierarchy_bytes: st.bytes,
-                stop: Some(format!("{:?}", st.stop)),
-                iterations: st.iterations,
-            };
-            (tess, stats)
+            refining.finish(scene, budget, times, progress)
         }
     };
     (tess, stats)
+}
+
+/// Passes each adaptive object runs before the frame is traced for visibility culling.
+const PASSES_BEFORE_VISIBILITY: usize = 3;
+
+/// Whether the scene's adaptive objects cull what lies behind the first surface: with the
+/// error criterion and back-face culling (no mirrors), for a pinhole camera.
+fn culls_occluded(scene: &Scene, camera: &Camera) -> bool {
+    let s = &scene.config.subdivision;
+    let mirrors = scene.config.objects.iter().any(|o| o.material.mirror > 0.0);
+    s.criterion == CriterionKind::Error
+        && s.cull_occluded(mirrors)
+        && matches!(camera.projection(), Projection::Pinhole { .. })
+}
+
+/// The creases of an object's mesh, as the scene asks.
+fn creases_of(scene: &Scene, mesh: &HalfEdgeMesh) -> Creases {
+    match &scene.config.subdivision.crease_angle_deg {
+        Some(a) => Creases::by_dihedral_angle(mesh, *a.get_ref()),
+        None => Creases::none(),
+    }
+}
+
+/// The occlusion bounds of the frame's rays against every object as it is: the finished
+/// ones as final, the ones still refining with their leaves' volumes (closed meshes).
+fn depth_bounds(
+    camera: &Camera,
+    done: &[Option<(Tessellation, ObjectStats)>],
+    refining: &[Refining],
+) -> Option<DepthBounds> {
+    // Per object still refining: its leaves now and, unless refinement has ended (then
+    // its triangles are final), whether their volumes hold what it can become (closed).
+    let current: Vec<(Enclosure, Option<bool>)> = refining
+        .iter()
+        .map(|r| (r.refiner.enclosure(), (!r.ended).then_some(r.closed)))
+        .collect();
+
+    let mut occluders: Vec<Occluder> = done
+        .iter()
+        .flatten()
+        .map(|(t, _)| Occluder {
+            positions: &t.positions,
+            triangles: &t.triangles,
+            change: Change::Final,
+        })
+        .collect();
+    occluders.extend(current.iter().map(|(e, closed)| Occluder {
+        positions: &e.tessellation.positions,
+        triangles: &e.tessellation.triangles,
+        change: match closed {
+            None => Change::Final,
+            Some(false) => Change::Open,
+            Some(true) => Change::Within {
+                volumes: &e.volumes,
+                volume_of: &e.volume_of,
+            },
+        },
+    }));
+    DepthBounds::new(camera, &occluders)
+}
+
+/// An adaptive object being refined, possibly in two parts: passes with the camera alone,
+/// then passes whose rays know how far they can see (visibility culling).
+struct Refining {
+    index: usize,
+    name: String,
+    what: String,
+    refiner: AdaptiveRefiner,
+    /// Whether the memory budget, rather than `subdivision.max_triangles`, caps the leaves.
+    by_budget: bool,
+    closed: bool,
+    passes: usize,
+    /// Whether refinement has ended (converged or stopped by a budget).
+    ended: bool,
+}
+
+/// Makes the refiner of adaptive object `index` within what is left of `budget`.
+fn start_adaptive(
+    scene: &Scene,
+    index: usize,
+    mesh: &HalfEdgeMesh,
+    scheme: Scheme,
+    creases: &Creases,
+    budget: &Budget,
+) -> Refining {
+    let o = &scene.config.objects[index];
+    let name = o.mesh.get_ref().display().to_string();
+    let count = scene.config.objects.len();
+    let what = format!("object {}/{count} ({name})", index + 1);
+    let mirrors = scene.config.objects.iter().any(|o| o.material.mirror > 0.0);
+    let mut options = scene
+        .config
+        .subdivision
+        .adaptive_options(scheme, &scene.lights(), mirrors);
+    let affordable = adaptive_leaves_within(budget.left());
+    let by_budget = affordable < options.max_triangles;
+    options.max_triangles = options.max_triangles.min(affordable);
+    Refining {
+        index,
+        name,
+        what,
+        refiner: AdaptiveRefiner::new(mesh, scheme, creases, options),
+        by_budget,
+        closed: mesh.is_closed(),
+        passes: 0,
+        ended: false,
+    }
+}
+
+impl Refining {
+    /// Runs at most `passes` passes for `view`; whether refinement has ended.
+    fn refine<V: View>(&mut self, view: &V, passes: usize, progress: &Progress) -> bool {
+        let phase = progress.phase(format!("refine {}", self.what));
+        let (what, pass) = (&self.what, &mut self.passes);
+        self.ended = self.refiner.refine_passes(view, passes, |_, leaves| {
+            *pass += 1;
+            phase.set_message(format!("refine {what}: {pass} passes, {leaves} leaves"));
+        });
+        self.ended
+    }
+
+    /// Tessellates the leaves, counts them against `budget` and warns if a budget stopped
+    /// refinement.
+    fn finish(
+        self,
+        scene: &Scene,
+        budget: &mut Budget,
+        times: &mut PhaseTimes,
+        progress: &Progress,
+    ) -> (Tessellation, ObjectStats) {
+        let st = self.refiner.stats();
+        let phase = progress.phase(format!("tessellate {}: {} leaves", self.what, st.leaves));
+        let t1 = Instant::now();
+        let tess = self.refiner.tessellate();
+        times.tessellate += t1.elapsed().as_secs_f64();
+        drop(phase);
+        budget.planned = budget.planned.saturating_add(
+            (tess.triangles.len() as u64).saturating_mul(ADAPTIVE_RENDER_BYTES_PER_TRIANGLE),
+        );
+        match st.stop {
+            StopReason::Converged => {}
+            StopReason::MaxTriangles if self.by_budget => eprintln!(
+                "warning: {}: object {}: refinement stopped at {} leaves by the memory budget ({:.1} GiB: a quarter of this machine's memory, or SUBTRACE_MEMORY_BUDGET_MIB; at about {ADAPTIVE_RENDER_BYTES_PER_TRIANGLE} bytes per triangle); the image is coarser than subdivision.criterion asks",
+                scene.path.display(),
+                self.index + 1,
+                st.leaves,
+                gib(budget.bytes)
+            ),
+            stop => eprintln!(
+                "warning: {}: object {}: refinement stopped by {stop:?} (see subdivision.max_level / max_triangles)",
+                scene.path.display(),
+                self.index + 1,
+            ),
+        }
+        let stats = ObjectStats {
+            mesh: self.name,
+            base_triangles: st.base_triangles,
+            uniform_triangles_at_deepest: st.uniform_triangles_at_deepest(),
+            triangles: tess.triangles.len(),
+            deepest_level: st.deepest_level,
+            hierarchy_bytes: st.bytes,
+            stop: Some(format!("{:?}", st.stop)),
+            iterations: st.iterations,
+        };
+        (tess, stats)
+    }
 }
 
 /// The world of a scene: its environment and lights, and one mesh per object.
@@ -371,6 +495,8 @@ pub struct Subdivided {
     pub budget: Budget,
     /// Seconds so far.
     pub times: PhaseTimes,
+    /// What visibility culling did, if the scene culls occluded leaves.
+    pub visibility: Option<VisibilityStats>,
 }
 
 /// Steps 1 to 3: loads, plans and subdivides every object of `scene`.
@@ -383,22 +509,86 @@ pub fn subdivide_scene(scene: &Scene, progress: &Progress) -> Result<Subdivided,
     let mut times = PhaseTimes::default();
     let meshes = load(scene, &mut times)?;
     let (plans, mut budget) = plan(scene, &meshes)?;
-    let mut objects = Vec::with_capacity(meshes.len());
-    let mut tessellations = Vec::with_capacity(meshes.len());
+    let mut done: Vec<Option<(Tessellation, ObjectStats)>> = Vec::with_capacity(meshes.len());
+    let mut refining = Vec::new();
+    let culls = culls_occluded(scene, &camera);
     for (i, (mesh, plan)) in meshes.iter().zip(&plans).enumerate() {
-        let (tess, stats) = subdivide(
-            scene,
-            i,
-            mesh,
-            plan,
-            &camera,
-            &mut budget,
-            &mut times,
-            progress,
-        );
-        tessellations.push(tess);
-        objects.push(stats);
+        match *plan {
+            Plan::Adaptive { scheme } if culls => {
+                // Its first passes now; the rest once every object's first passes can
+                // say how far the frame's rays see.
+                let t0 = Instant::now();
+                let creases = creases_of(scene, mesh);
+                let mut r = start_adaptive(scene, i, mesh, scheme, &creases, &budget);
+                r.refine(&&camera, PASSES_BEFORE_VISIBILITY, progress);
+                times.refine += t0.elapsed().as_secs_f64();
+                refining.push(r);
+                done.push(None);
+            }
+            _ => done.push(Some(subdivide(
+                scene,
+                i,
+                mesh,
+                plan,
+                &camera,
+                &mut budget,
+                &mut times,
+                progress,
+            ))),
+        }
     }
+    let mut visibility = None;
+    if !refining.is_empty() {
+        let t0 = Instant::now();
+        let leaves: usize = refining
+            .iter()
+            .filter(|r| !r.ended)
+            .map(|r| r.refiner.leaf_count())
+            .sum();
+        let rays =
+            camera.width as usize * camera.height as usize * (camera.samples as usize).pow(2);
+        let traced = leaves <= rays / 10;
+        let depth = if traced {
+            let _phase = progress.phase("visibility: tracing the frame against the first passes");
+            depth_bounds(&camera, &done, &refining)
+        } else {
+            None
+        };
+        let seconds = t0.elapsed().as_secs_f64();
+        times.refine += seconds;
+        for mut r in refining {
+            let t0 = Instant::now();
+            match &depth {
+                Some(depth) => {
+                    let view = OccludedView {
+                        camera: &camera,
+                        depth,
+                    };
+                    r.refine(&view, usize::MAX, progress);
+                }
+                None => {
+                    r.refine(&&camera, usize::MAX, progress);
+                }
+            }
+            times.refine += t0.elapsed().as_secs_f64();
+            let i = r.index;
+            done[i] = Some(r.finish(scene, &mut budget, &mut times, progress));
+        }
+        let (pixels_bounded, pixels_finite) =
+            depth.as_ref().map_or((0, 0), DepthBounds::traced_pixels);
+        visibility = Some(VisibilityStats {
+            after_passes: PASSES_BEFORE_VISIBILITY,
+            leaves,
+            traced: depth.is_some(),
+            pixels_bounded,
+            pixels_finite,
+            seconds,
+        });
+    }
+    let (tessellations, objects): (Vec<Tessellation>, Vec<ObjectStats>) = done
+        .into_iter()
+        .map(|d| d.expect("every object subdivided"))
+        .unzip();
     Ok(Subdivided {
         camera,
         plans,
@@ -406,6 +596,7 @@ pub fn subdivide_scene(scene: &Scene, progress: &Progress) -> Result<Subdivided,
         objects,
         budget,
         times,
+        visibility,
     })
 }
 
@@ -438,6 +629,7 @@ pub fn run_with(
         objects,
         budget,
         mut times,
+        visibility,
     } = subdivide_scene(scene, progress)?;
     let world = world_of(scene, &tessellations, &plans);
     // Plain objects are not subdivided: only subdivided tessellations are kept, and only
@@ -472,6 +664,7 @@ pub fn run_with(
             0.0
         },
         times,
+        visibility,
         peak_memory_bytes: peak_memory_bytes(),
         memory_budget_bytes: budget.bytes,
     };

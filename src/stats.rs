@@ -80,6 +80,25 @@ pub struct ObjectStats {
     pub hierarchy_bytes: usize,
 }
 
+/// What visibility culling did in an adaptive render (`docs/algorithm.md`, "Visibility").
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct VisibilityStats {
+    /// Passes every adaptive object ran before the frame was traced against them.
+    pub after_passes: usize,
+    /// Leaves of the objects still refining then.
+    pub leaves: usize,
+    /// Whether the frame was traced: not when those leaves outnumber a tenth of the
+    /// frame's rays (most of the refinement is then done, and the trace would cost more
+    /// than it saves).
+    pub traced: bool,
+    /// Pixels whose occlusion bound refinement asked for.
+    pub pixels_bounded: usize,
+    /// Of those, pixels with a finite bound.
+    pub pixels_finite: usize,
+    /// Seconds spent making the trace's structures (counted in `refine`).
+    pub seconds: f64,
+}
+
 /// What `--stats` writes.
 #[derive(Clone, Debug, Serialize)]
 pub struct RenderStats {
@@ -105,6 +124,8 @@ pub struct RenderStats {
     pub triangles_per_covered_pixel: f64,
     /// Seconds per phase.
     pub times: PhaseTimes,
+    /// Visibility culling, where the render culls what lies behind the first surface.
+    pub visibility: Option<VisibilityStats>,
     /// Peak resident memory of the process in bytes (Linux `VmHWM`), if known.
     pub peak_memory_bytes: Option<u64>,
     /// The memory budget the render was planned within, in bytes.

@@ -119,6 +119,10 @@ pub struct SubdivisionConfig {
     /// on with the paper's criterion and off with the error criterion.
     #[serde(default)]
     pub local_areas: Option<bool>,
+    /// Trace the frame against the first passes and skip refining what lies behind the
+    /// first surface (error criterion only); when absent, on wherever back faces are culled.
+    #[serde(default)]
+    pub cull_occluded: Option<Spanned<bool>>,
     /// What adaptive refinement splits by: `paper` (angular size) or `error` (image error).
     #[serde(default)]
     pub criterion: CriterionKind,
@@ -191,6 +195,16 @@ impl SubdivisionConfig {
             .unwrap_or(self.criterion == CriterionKind::Error && !mirrors)
     }
 
+    /// Whether adaptive refinement culls what lies behind the first surface: as written,
+    /// or else with the error criterion wherever back faces are culled (no mirrors: a
+    /// mirror could show what the camera does not).
+    pub fn cull_occluded(&self, mirrors: bool) -> bool {
+        self.cull_occluded.as_ref().map_or(
+            self.criterion == CriterionKind::Error && self.cull_back_facing(mirrors),
+            |c| *c.get_ref(),
+        )
+    }
+
     /// The adaptive refiner's options this section asks for, for an object subdivided by
     /// `scheme`; the error criterion refines the terminators of `lights`; `mirrors` says
     /// whether the scene has a mirror material.
@@ -241,6 +255,7 @@ impl Default for SubdivisionConfig {
             crease_angle_deg: None,
             cull_back_facing: None,
             local_areas: None,
+            cull_occluded: None,
             criterion: CriterionKind::default(),
             error_tolerance: Self::default_error_tolerance(),
             silhouette_tolerance: Self::default_silhouette_tolerance(),

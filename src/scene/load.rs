@@ -12,7 +12,7 @@ use toml::Spanned;
 use toml::de::{DeTable, DeValue};
 
 use super::config::{LightConfig, SceneConfig};
-use super::names::{LightKind, ProjectionKind};
+use super::names::{CriterionKind, LightKind, ProjectionKind};
 
 /// A scene read from a file: the configuration and the folder its relative paths are in.
 #[derive(Clone, Debug, PartialEq)]
@@ -181,6 +181,15 @@ impl Scene {
                 );
             }
         }
+        if let Some(c) = &s.cull_occluded
+            && *c.get_ref()
+            && s.criterion == CriterionKind::Paper
+        {
+            bail!(
+                "{}: subdivision.cull_occluded needs criterion = \"error\" (the paper's predicate stays the paper's)",
+                self.at(c.span())
+            );
+        }
         if let Some(a) = &s.crease_angle_deg
             && !(0.0..=180.0).contains(a.get_ref())
         {
@@ -327,6 +336,29 @@ mod tests {
             other => panic!("{other:?}"),
         };
         assert_eq!(c.shading_degrees, 0.25);
+    }
+
+    #[test]
+    fn occluded_leaves_are_culled_by_default_only_under_the_error_criterion_without_mirrors() {
+        let culls = |extra: &str, mirrors| {
+            let s = parse(&format!("{MIN}\n[subdivision]\n{extra}")).unwrap();
+            s.config.subdivision.cull_occluded(mirrors)
+        };
+        assert!(culls("", false));
+        assert!(!culls("", true));
+        assert!(!culls("cull_back_facing = false\n", false));
+        assert!(!culls("criterion = \"paper\"\n", false));
+        assert!(!culls("cull_occluded = false\n", false));
+        assert!(culls("cull_occluded = true\n", true));
+        let e = parse(&format!(
+            "{MIN}\n[subdivision]\ncriterion = \"paper\"\ncull_occluded = true\n"
+        ))
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("s.toml:11:17: subdivision.cull_occluded needs"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -8,7 +8,7 @@ use std::cell::RefCell;
 
 use glam::Vec3;
 
-use crate::bvh_build::{WideTree, build};
+use crate::bvh_build::{Quality, WideTree, build};
 use crate::bvh_node::{EMPTY, LEAF, RayBoxes, WIDTH, within_reach};
 use crate::triangle::{PreparedRay, TriangleHit};
 use crate::triangle_block::Nearest;
@@ -44,8 +44,18 @@ impl Bvh {
     ///
     /// If a corner index is out of range.
     pub fn new(positions: &[Vec3], triangles: &[[u32; 3]]) -> Self {
+        Self::built(positions, triangles, Quality::Frame)
+    }
+
+    /// [`Bvh::new`] in about half the time, for a tree few rays cross: a shorter PLOC search
+    /// and no reinsertion (the tree traces some 10–20 % slower).
+    pub fn new_quick(positions: &[Vec3], triangles: &[[u32; 3]]) -> Self {
+        Self::built(positions, triangles, Quality::Quick)
+    }
+
+    fn built(positions: &[Vec3], triangles: &[[u32; 3]], quality: Quality) -> Self {
         Self {
-            tree: (!triangles.is_empty()).then(|| build(positions, triangles)),
+            tree: (!triangles.is_empty()).then(|| build(positions, triangles, quality)),
             len: triangles.len(),
         }
     }
@@ -254,7 +264,10 @@ mod tests {
     fn a_tree_built_in_groups_answers_as_a_brute_force_scan() {
         let (p, t, rays) = soup(3000);
         for grouped_from in [1, usize::MAX] {
-            let bvh = Bvh::of_tree(build_grouped_from(&p, &t, grouped_from), t.len());
+            let bvh = Bvh::of_tree(
+                build_grouped_from(&p, &t, grouped_from, Quality::Frame),
+                t.len(),
+            );
             let mut hits = 0;
             for &(o, d) in &rays {
                 let r = PreparedRay::new(o, d);

@@ -38,9 +38,19 @@ const REINSERTION: f32 = 0.02;
 /// Lists of at least this many triangles are built in groups.
 const GROUPED_FROM: usize = 1 << 18;
 
+/// How much a build spends on the tree's quality.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Quality {
+    /// PLOC's "medium" search, then reinsertion: for a frame's rays.
+    Frame,
+    /// PLOC's shortest search, no reinsertion: for a tree few rays cross (about half the
+    /// build time).
+    Quick,
+}
+
 /// Builds the tree of `triangles` over `positions`; `triangles` must not be empty.
-pub(crate) fn build(positions: &[Vec3], triangles: &[[u32; 3]]) -> WideTree {
-    build_grouped_from(positions, triangles, GROUPED_FROM)
+pub(crate) fn build(positions: &[Vec3], triangles: &[[u32; 3]], quality: Quality) -> WideTree {
+    build_grouped_from(positions, triangles, GROUPED_FROM, quality)
 }
 
 /// [`build`], in groups if there are at least `grouped_from` triangles.
@@ -48,6 +58,7 @@ pub(crate) fn build_grouped_from(
     positions: &[Vec3],
     triangles: &[[u32; 3]],
     grouped_from: usize,
+    quality: Quality,
 ) -> WideTree {
     let mut tree = WideTree {
         nodes: Vec::with_capacity(triangles.len() / (2 * WIDTH)),
@@ -63,7 +74,7 @@ pub(crate) fn build_grouped_from(
     if triangles.len() < grouped_from.max(WIDTH) {
         let all: Vec<u32> = (0..triangles.len() as u32).collect();
         let mut bvh2 = Bvh2::default();
-        binary_tree(&mut ploc, &mut bvh2, &all, &bounds);
+        binary_tree(&mut ploc, &mut bvh2, &all, &bounds, quality);
         tree.root = Collapse::new(&bvh2, &all, positions, triangles, &mut tree).run(1);
     } else {
         // A pipeline: each group's binary tree is collapsed (one thread) while the next
@@ -76,7 +87,7 @@ pub(crate) fn build_grouped_from(
                 || {
                     groups.get(next).map(|part| {
                         let mut bvh2 = Bvh2::default();
-                        binary_tree(&mut ploc, &mut bvh2, part, &bounds);
+                        binary_tree(&mut ploc, &mut bvh2, part, &bounds, quality);
                         (next, bvh2)
                     })
                 },
@@ -139,18 +150,24 @@ fn binary_tree(
     bvh2: &mut Bvh2,
     ids: &[u32],
     bounds: &(impl Fn(u32) -> Aabb + Sync),
+    quality: Quality,
 ) {
     let aabbs: Vec<Aabb> = ids.par_iter().map(|&i| bounds(i)).collect();
     ploc.build_with_bvh(
         bvh2,
-        PlocSearchDistance::Medium,
+        match quality {
+            Quality::Frame => PlocSearchDistance::Medium,
+            Quality::Quick => PlocSearchDistance::Minimum,
+        },
         &aabbs,
         (0..ids.len() as u32).collect(),
         SortPrecision::U64,
         3,
     );
     drop(aabbs);
-    ReinsertionOptimizer::default().run(bvh2, REINSERTION, None);
+    if quality == Quality::Frame {
+        ReinsertionOptimizer::default().run(bvh2, REINSERTION, None);
+    }
 }
 
 /// The triangles `0..n` cut into [`WIDTH`] groups by three rounds of median splits of

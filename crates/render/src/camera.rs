@@ -3,7 +3,9 @@
 
 use glam::{DVec3, Vec3};
 use subtrace_subdiv::bounds::BoundingVolume;
-use subtrace_subdiv::view::{Rect, restrict_rect};
+use subtrace_subdiv::view::{EXACT_TEST_MAX_PIXELS, Rect, restrict_rect};
+
+use crate::occlusion::DepthBounds;
 use subtrace_subdiv::{RaySet, View};
 
 /// How the camera projects.
@@ -214,6 +216,8 @@ pub struct SampleRect<'a> {
     camera: &'a Camera,
     /// The pixels.
     pub rect: Rect,
+    /// The occlusion bounds of the frame's rays, if known.
+    depth: Option<&'a DepthBounds>,
 }
 
 impl RaySet for SampleRect<'_> {
@@ -234,7 +238,40 @@ impl RaySet for SampleRect<'_> {
                 })
             },
         )?;
-        Some(SampleRect { camera: cam, rect })
+        Some(SampleRect {
+            camera: cam,
+            rect,
+            depth: self.depth,
+        })
+    }
+
+    fn occluded(&self, volume: &BoundingVolume) -> bool {
+        let Some(depth) = self.depth else {
+            return false;
+        };
+        let cam = self.camera;
+        // Large rectangles are kept whole by `restrict`: their leaves' children are asked.
+        if self.rect.len() > EXACT_TEST_MAX_PIXELS as usize {
+            return false;
+        }
+        // Every point of the volume is at least this far from the eye, along any ray.
+        let nearest = volume.distance_to(cam.eye);
+        let r = self.rect;
+        // Where the volume is entered before a pixel's nearest first hit now, it is seen
+        // (the cheap test), or else before its bound.
+        let enters = |x: u32, y: u32| {
+            cam.sample_offsets(x, y).filter_map(move |(dx, dy)| {
+                let (o, d) = cam.ray(f64::from(x) + dx, f64::from(y) + dy);
+                volume
+                    .ray_interval(o, d, f64::INFINITY)
+                    .map(|(enter, _)| enter)
+            })
+        };
+        let pixels = || (r.y0..r.y1).flat_map(|y| (r.x0..r.x1).map(move |x| (x, y)));
+        let seen_before = |bound: &dyn Fn(u32, u32) -> f64| {
+            pixels().any(|(x, y)| nearest <= bound(x, y) && enters(x, y).any(|e| e <= bound(x, y)))
+        };
+        !(seen_before(&|x, y| depth.nearest_hit(x, y)) || seen_before(&|x, y| depth.pixel(x, y)))
     }
 }
 
@@ -276,6 +313,39 @@ impl<'a> View for &'a Camera {
         SampleRect {
             camera: self,
             rect: Rect::full(self.width, self.height),
+            depth: None,
+        }
+    }
+}
+
+/// The camera as a [`View`] whose rays know how far they can see ([`DepthBounds`]):
+/// refinement then culls what lies behind the first surface ([`RaySet::occluded`]).
+#[derive(Clone, Copy, Debug)]
+pub struct OccludedView<'a> {
+    /// The camera.
+    pub camera: &'a Camera,
+    /// Its rays' bounds, traced for this camera.
+    pub depth: &'a DepthBounds,
+}
+
+impl<'a> View for OccludedView<'a> {
+    type Rays = SampleRect<'a>;
+    fn eye(&self) -> DVec3 {
+        self.camera.eye
+    }
+    fn angular_resolution(&self) -> f64 {
+        View::angular_resolution(&self.camera)
+    }
+    fn pixel_size(&self, volume: &BoundingVolume) -> f64 {
+        View::pixel_size(&self.camera, volume)
+    }
+    fn sight(&self, p: DVec3) -> DVec3 {
+        View::sight(&self.camera, p)
+    }
+    fn rays(&self) -> SampleRect<'a> {
+        SampleRect {
+            depth: Some(self.depth),
+            ..View::rays(&self.camera)
         }
     }
 }

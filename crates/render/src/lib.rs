@@ -17,6 +17,7 @@
 //! | `bvh_node` | the wide node and the conservative slab test on all its children at once |
 //! | `triangle_block` | four triangles laid out for the watertight test on all four at once |
 //! | [`camera`] | [`Camera`]: pinhole and orthographic, pixel samples, the [`subtrace_subdiv::View`] it is |
+//! | [`occlusion`] | [`DepthBounds`]: per pixel, how far the final image's first surface can lie, for visibility culling |
 //! | [`world`] | [`World`], [`RenderMesh`], [`Material`], [`Light`] |
 //! | [`traced`] | [`TracedWorld`]: the world's meshes in one BVH, local frame, closest hits as [`SurfaceHit`]s |
 //! | [`shading`] | materials and lights at a hit: Blinn-Phong, shadow rays, mirrors |
@@ -42,6 +43,7 @@ mod bvh_node;
 pub mod camera;
 pub mod film;
 pub mod integrator;
+pub mod occlusion;
 pub mod shading;
 pub mod traced;
 pub mod triangle;
@@ -49,8 +51,9 @@ mod triangle_block;
 pub mod world;
 
 pub use bvh::{Bvh, Hit};
-pub use camera::{Camera, CameraError, Projection};
+pub use camera::{Camera, CameraError, OccludedView, Projection};
 pub use film::{Film, FilmError, Layer};
 pub use integrator::{NoProgress, Progress};
+pub use occlusion::{Change, DepthBounds, Occluder};
 pub use traced::{SurfaceHit, TracedWorld};
 pub use world::{Light, Material, RenderMesh, World};

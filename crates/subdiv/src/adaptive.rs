@@ -11,6 +11,7 @@ use rayon::prelude::*;
 use subtrace_mesh::HalfEdgeMesh;
 
 use crate::creases::Creases;
+use crate::enclosure::Enclosure;
 use crate::fan::Fan;
 use crate::hierarchy::{Hierarchy, NONE};
 use crate::image_error::Criterion;
@@ -133,6 +134,10 @@ pub struct AdaptiveRefiner {
     /// Whether the base mesh is closed (back-face culling applies only then).
     closed: bool,
     options: AdaptiveOptions,
+    /// The figures of the passes so far.
+    stats: RefineStats,
+    /// Whether refinement has converged or been stopped by a budget.
+    ended: bool,
 }
 
 impl AdaptiveRefiner {
@@ -176,6 +181,8 @@ impl AdaptiveRefiner {
             growth: Growth::new(hierarchy, options.max_triangles),
             closed: mesh.is_closed(),
             options,
+            stats: RefineStats::default(),
+            ended: false,
         }
     }
 
@@ -203,15 +210,31 @@ impl AdaptiveRefiner {
     pub fn refine_observed<V: View>(
         &mut self,
         view: &V,
-        mut after_pass: impl FnMut(&IterationStats, usize),
+        after_pass: impl FnMut(&IterationStats, usize),
     ) -> RefineStats {
-        let mut stats = RefineStats {
-            base_triangles: self.growth.hierarchy.base_count(),
-            ..RefineStats::default()
-        };
+        self.refine_passes(view, usize::MAX, after_pass);
+        self.stats()
+    }
+
+    /// Runs at most `passes` passes of [`AdaptiveRefiner::refine_observed`]; returns whether
+    /// refinement has ended (no leaf satisfies `P`, or a budget stopped it). Until it has,
+    /// a later call goes on where this one paused, with the leaves of its last pass still to
+    /// be evaluated, possibly with another view of the same frame: one that knows more of
+    /// what its rays can see ([`RaySet::occluded`](crate::RaySet::occluded)).
+    pub fn refine_passes<V: View>(
+        &mut self,
+        view: &V,
+        passes: usize,
+        mut after_pass: impl FnMut(&IterationStats, usize),
+    ) -> bool {
+        if self.ended {
+            return true;
+        }
+        let stats = &mut self.stats;
+        stats.base_triangles = self.growth.hierarchy.base_count();
         let cull = self.options.cull_back_facing && self.closed;
         let mut predicate = Predicate::new(view, self.options.criterion.clone(), cull);
-        loop {
+        for _ in 0..passes {
             let t0 = Instant::now();
             let fresh = std::mem::take(&mut self.growth.fresh);
             let selection =
@@ -226,6 +249,7 @@ impl AdaptiveRefiner {
                 } else {
                     StopReason::Converged
                 };
+                self.ended = true;
                 break;
             }
             let t1 = Instant::now();
@@ -245,14 +269,29 @@ impl AdaptiveRefiner {
             stats.iterations.push(it);
             if stopped {
                 stats.stop = StopReason::MaxTriangles;
+                self.ended = true;
                 break;
             }
         }
-        stats.leaves = self.growth.leaves;
+        self.ended
+    }
+
+    /// The figures of the passes run so far, with the leaves as they are now.
+    pub fn stats(&self) -> RefineStats {
         let h = &self.growth.hierarchy;
-        stats.deepest_level = h.leaves().map(|(_, t)| t.level).max().unwrap_or(0);
-        stats.bytes = h.bytes();
-        stats
+        RefineStats {
+            leaves: self.growth.leaves,
+            deepest_level: h.leaves().map(|(_, t)| t.level).max().unwrap_or(0),
+            bytes: h.bytes(),
+            base_triangles: h.base_count(),
+            ..self.stats.clone()
+        }
+    }
+
+    /// The leaves as they are now and what later passes can make of them: their
+    /// tessellation and each leaf's bounding volume (see [`Enclosure`]).
+    pub fn enclosure(&self) -> Enclosure {
+        Enclosure::of(&self.growth.hierarchy)
     }
 
     /// Splits one leaf under the existence rule, splitting coarser triangles first where a

@@ -30,6 +30,7 @@
 //! | `local_area` (private) | `D(t)` and the existence rule's recursive closure |
 //! | `split` (private) | the split of one leaf |
 //! | [`adaptive`] | [`AdaptiveRefiner`]: the passes, their options and statistics |
+//! | [`enclosure`] | [`Enclosure`]: the leaves' tessellation and the volumes that hold whatever later passes make of them |
 //! | [`tessellation`] | [`Tessellation`]: watertight triangles at limit positions with normals, levels, base ids |
 //!
 //! # Example
@@ -55,6 +56,7 @@ pub mod adaptive;
 pub mod attribute;
 pub mod bounds;
 pub mod creases;
+pub mod enclosure;
 mod fan;
 pub mod hierarchy;
 pub mod image_error;
@@ -74,6 +76,7 @@ pub mod view;
 pub use adaptive::{AdaptiveOptions, AdaptiveRefiner, IterationStats, RefineStats, StopReason};
 pub use attribute::Attribute;
 pub use creases::Creases;
+pub use enclosure::Enclosure;
 pub use hierarchy::Hierarchy;
 pub use image_error::{Criterion, ErrorCriterion, LightSource};
 pub use level::Level;

@@ -450,31 +450,43 @@ impl<R: RaySet> Predicate<R> {
                             let hidden =
                                 cull && back_facing(h, patch, cone.as_ref(), &volume, view);
                             let pixel = view.pixel_size(&volume);
-                            // A leaf facing away from the eye is seen only through the
-                            // edge of the shadow it casts, if it lies on a light's
-                            // terminator: its distance from the limit surface moves that
-                            // edge on the surface it falls on, which is held to the
-                            // tolerance of a surface facing the eye.
-                            let shows = if hidden {
-                                cone.as_ref()
-                                    .is_none_or(|cone| cone.on_terminator(&c.lights))
-                                    && geometric_bound(
-                                        h,
-                                        t,
-                                        source,
-                                        patch,
-                                        scratch,
-                                        c.geometry_pixels * pixel,
-                                    )
-                                    .is_none_or(|g| g > c.geometry_pixels * pixel)
+                            // A leaf no frame ray sees, facing away from the eye or behind
+                            // the first surface, is seen only through the edge of the
+                            // shadow it casts, if it lies on a light's terminator: its
+                            // distance from the limit surface moves that edge on the
+                            // surface it falls on, which is held to the tolerance of a
+                            // surface facing the eye.
+                            let casts_shadow_edge =
+                                |patch: &mut Patch, scratch: &mut Vec<DVec3>| {
+                                    cone.as_ref()
+                                        .is_none_or(|cone| cone.on_terminator(&c.lights))
+                                        && geometric_bound(
+                                            h,
+                                            t,
+                                            source,
+                                            patch,
+                                            scratch,
+                                            c.geometry_pixels * pixel,
+                                        )
+                                        .is_none_or(|g| g > c.geometry_pixels * pixel)
+                                };
+                            if hidden {
+                                if !casts_shadow_edge(patch, scratch) {
+                                    return None;
+                                }
                             } else {
                                 // A leaf whose cone cannot be made is split.
-                                cone.as_ref().is_none_or(|cone| {
+                                let shows = cone.as_ref().is_none_or(|cone| {
                                     shows_error(h, t, source, cone, patch, c, view, pixel, scratch)
-                                })
-                            };
-                            if !shows {
-                                return None;
+                                });
+                                if !shows {
+                                    return None;
+                                }
+                                let sub = parent_rays.restrict(&volume)?;
+                                if sub.occluded(&volume) && !casts_shadow_edge(patch, scratch) {
+                                    return None;
+                                }
+                                return Some((t, sub));
                             }
                         }
                     }

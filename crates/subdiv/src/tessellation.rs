@@ -39,6 +39,7 @@ struct Chunk {
     triangles: Vec<[u32; 3]>,
     levels: Vec<u8>,
     base: Vec<u32>,
+    leaves: Vec<u32>,
 }
 
 impl Tessellation {
@@ -46,6 +47,11 @@ impl Tessellation {
     /// the leaves first name them. The leaves are triangulated in parallel chunks, the
     /// numbering is one pass in order, so the result does not depend on the threads.
     pub fn of(h: &Hierarchy) -> Self {
+        Self::with_leaves(h).0
+    }
+
+    /// [`Tessellation::of`] with, per triangle, the hierarchy id of the leaf it comes from.
+    pub fn with_leaves(h: &Hierarchy) -> (Self, Vec<u32>) {
         let chunks: Vec<Chunk> = h
             .tris
             .par_chunks(CHUNK)
@@ -67,7 +73,9 @@ impl Tessellation {
         out.triangles.reserve_exact(total);
         out.levels.reserve_exact(total);
         out.base.reserve_exact(total);
+        let mut leaves = Vec::with_capacity(total);
         for chunk in chunks {
+            leaves.extend(chunk.leaves);
             out.triangles
                 .extend(chunk.triangles.iter().map(|t| t.map(|v| index[v as usize])));
             out.levels.extend(chunk.levels);
@@ -76,7 +84,7 @@ impl Tessellation {
         if h.scheme == Scheme::Butterfly {
             out.normals = gouraud_normals_of(&out.positions, &out.triangles);
         }
-        out
+        (out, leaves)
     }
 
     /// Edges used by other than exactly two triangles, and edges used twice in the same
@@ -160,6 +168,7 @@ fn triangulate(h: &Hierarchy, first: usize, tris: &[Tri]) -> Chunk {
         let added = out.triangles.len() - before;
         out.levels.extend(std::iter::repeat_n(tri.level, added));
         out.base.extend(std::iter::repeat_n(tri.base, added));
+        out.leaves.extend(std::iter::repeat_n(t, added));
     }
     out
 }

@@ -15,6 +15,15 @@ pub trait RaySet: Clone + Send + Sync {
     /// superset of the exact subset (it is only ever used to answer [`RaySet::restrict`]
     /// again), but `None` must mean that no ray hits.
     fn restrict(&self, volume: &BoundingVolume) -> Option<Self>;
+
+    /// Whether every ray of this set that hits `volume` meets it only beyond a distance
+    /// the first surface of the final image along that ray cannot lie beyond, so nothing in
+    /// `volume` can be seen by these rays (`docs/algorithm.md`, "Visibility"). A set that
+    /// knows no such distances answers `false`, the default; `true` must be a proof.
+    fn occluded(&self, volume: &BoundingVolume) -> bool {
+        let _ = volume;
+        false
+    }
 }
 
 /// The camera as refinement sees it.
