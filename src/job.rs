@@ -547,7 +547,7 @@ pub fn subdivide_scene(scene: &Scene, progress: &Progress) -> Result<Subdivided,
             .sum();
         let rays =
             camera.width as usize * camera.height as usize * (camera.samples as usize).pow(2);
-        let traced = leaves <= rays / 10;
+        let traced = leaves <= rays / 5;
         let depth = if traced {
             let _phase = progress.phase("visibility: tracing the frame against the first passes");
             depth_bounds(&camera, &done, &refining)

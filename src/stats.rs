@@ -87,7 +87,7 @@ pub struct VisibilityStats {
     pub after_passes: usize,
     /// Leaves of the objects still refining then.
     pub leaves: usize,
-    /// Whether the frame was traced: not when those leaves outnumber a tenth of the
+    /// Whether the frame was traced: not when those leaves outnumber a fifth of the
     /// frame's rays (most of the refinement is then done, and the trace would cost more
     /// than it saves).
     pub traced: bool,

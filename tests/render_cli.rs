@@ -257,3 +257,48 @@ fn adaptive_refinement_stops_within_the_memory_budget_and_says_so() {
     assert!(out.exists(), "the image is still written");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn culling_what_lies_behind_the_first_surface_changes_no_pixel() {
+    // fandisk hides much of itself behind its own front; with visibility culling on (the
+    // default) and off, the images are the same to the byte and the culled render has fewer
+    // triangles.
+    let dir = scratch("occluded");
+    let scene = root().join("data/scenes/fandisk.toml");
+    let render = |cull: bool| {
+        let (png, stats) = (
+            dir.join(format!("{cull}.png")),
+            dir.join(format!("{cull}.json")),
+        );
+        let o = subtrace(&[
+            "render",
+            scene.to_str().unwrap(),
+            "--set",
+            "output.width=960",
+            "--set",
+            "output.height=540",
+            "--set",
+            &format!("subdivision.cull_occluded={cull}"),
+            "-o",
+            png.to_str().unwrap(),
+            "--stats",
+            stats.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+        (std::fs::read(&png).unwrap(), s)
+    };
+    let (culled, with) = render(true);
+    let (full, without) = render(false);
+    assert!(culled == full, "the images differ");
+    assert_eq!(with["visibility"]["traced"], true, "{}", with["visibility"]);
+    assert!(without["visibility"].is_null());
+    let triangles = |s: &serde_json::Value| s["triangles"].as_u64().unwrap();
+    assert!(
+        triangles(&with) * 10 < triangles(&without) * 9,
+        "{} against {}",
+        triangles(&with),
+        triangles(&without)
+    );
+}

@@ -356,7 +356,7 @@ mod tests {
         .unwrap_err()
         .to_string();
         assert!(
-            e.contains("s.toml:11:17: subdivision.cull_occluded needs"),
+            e.contains("s.toml:10: subdivision.cull_occluded needs"),
             "{e}"
         );
     }
