@@ -347,6 +347,8 @@ struct Refining {
     refiner: AdaptiveRefiner,
     /// Whether the memory budget, rather than `subdivision.max_triangles`, caps the leaves.
     by_budget: bool,
+    /// `subdivision.max_triangles`.
+    max_triangles: usize,
     closed: bool,
     passes: usize,
     /// Whether refinement has ended (converged or stopped by a budget).
@@ -371,6 +373,7 @@ fn start_adaptive(
         .config
         .subdivision
         .adaptive_options(scheme, &scene.lights(), mirrors);
+    let max_triangles = options.max_triangles;
     let affordable = adaptive_leaves_within(budget.left());
     let by_budget = affordable < options.max_triangles;
     options.max_triangles = options.max_triangles.min(affordable);
@@ -378,6 +381,7 @@ fn start_adaptive(
         index,
         name,
         what,
+        max_triangles,
         refiner: AdaptiveRefiner::new(mesh, scheme, creases, options),
         by_budget,
         closed: mesh.is_closed(),
@@ -558,6 +562,10 @@ pub fn subdivide_scene(scene: &Scene, progress: &Progress) -> Result<Subdivided,
         times.refine += seconds;
         for mut r in refining {
             let t0 = Instant::now();
+            // What the objects finished before this one left of the budget.
+            let affordable = adaptive_leaves_within(budget.left());
+            r.by_budget = affordable < r.max_triangles;
+            r.refiner.set_max_triangles(r.max_triangles.min(affordable));
             match &depth {
                 Some(depth) => {
                     let view = OccludedView {

@@ -276,6 +276,13 @@ impl AdaptiveRefiner {
         self.ended
     }
 
+    /// Lowers or raises `max_triangles` for the passes still to run (a caller sharing one
+    /// memory budget among refiners paused by [`AdaptiveRefiner::refine_passes`]).
+    pub fn set_max_triangles(&mut self, max_triangles: usize) {
+        self.options.max_triangles = max_triangles;
+        self.growth.max_triangles = max_triangles;
+    }
+
     /// The figures of the passes run so far, with the leaves as they are now.
     pub fn stats(&self) -> RefineStats {
         let h = &self.growth.hierarchy;
