@@ -22,7 +22,7 @@ use crate::memory::{
 };
 use crate::mesh_input::load_mesh;
 use crate::progress::Progress;
-use crate::scene::{CriterionKind, Mode, ObjectConfig, ProjectionKind, Scene};
+use crate::scene::{Mode, ObjectConfig, ProjectionKind, Scene};
 use crate::stats::{ObjectStats, PhaseTimes, RenderStats, VisibilityStats, peak_memory_bytes};
 
 /// The camera of a scene.
@@ -219,10 +219,7 @@ fn subdivide(
 ) -> (Tessellation, ObjectStats) {
     let o = &scene.config.objects[index];
     let name = o.mesh.get_ref().display().to_string();
-    let creases = match &scene.config.subdivision.crease_angle_deg {
-        Some(a) => Creases::by_dihedral_angle(mesh, *a.get_ref()),
-        None => Creases::none(),
-    };
+    let creases = creases_of(scene, mesh);
     let count = scene.config.objects.len();
     let what = format!("object {}/{count} ({name})", index + 1);
     let t0 = Instant::now();
@@ -282,14 +279,16 @@ fn subdivide(
 /// Passes each adaptive object runs before the frame is traced for visibility culling.
 const PASSES_BEFORE_VISIBILITY: usize = 3;
 
-/// Whether the scene's adaptive objects cull what lies behind the first surface: with the
-/// error criterion and back-face culling (no mirrors), for a pinhole camera.
+/// Whether the scene's adaptive objects cull what lies behind the first surface
+/// (`subdivision.cull_occluded`), for a pinhole camera.
 fn culls_occluded(scene: &Scene, camera: &Camera) -> bool {
-    let s = &scene.config.subdivision;
-    let mirrors = scene.config.objects.iter().any(|o| o.material.mirror > 0.0);
-    s.criterion == CriterionKind::Error
-        && s.cull_occluded(mirrors)
+    scene.config.subdivision.cull_occluded(has_mirrors(scene))
         && matches!(camera.projection(), Projection::Pinhole { .. })
+}
+
+/// Whether some object of the scene has a mirror material.
+fn has_mirrors(scene: &Scene) -> bool {
+    scene.config.objects.iter().any(|o| o.material.mirror > 0.0)
 }
 
 /// The creases of an object's mesh, as the scene asks.
@@ -308,12 +307,23 @@ fn depth_bounds(
     refining: &[Refining],
 ) -> Option<DepthBounds> {
     // Per object still refining: its leaves now and, unless refinement has ended (then
-    // its triangles are final), whether their volumes hold what it can become (closed).
+    // its triangles are final), whether their volumes hold what it can become (closed;
+    // only then are the volumes made).
     let current: Vec<(Enclosure, Option<bool>)> = refining
         .iter()
-        .map(|r| (r.refiner.enclosure(), (!r.ended).then_some(r.closed)))
+        .map(|r| {
+            let change = (!r.refiner.has_ended()).then_some(r.closed);
+            let enclosure = if change == Some(true) {
+                r.refiner.enclosure()
+            } else {
+                Enclosure {
+                    tessellation: r.refiner.tessellate(),
+                    ..Enclosure::default()
+                }
+            };
+            (enclosure, change)
+        })
         .collect();
-
     let mut occluders: Vec<Occluder> = done
         .iter()
         .flatten()
@@ -351,8 +361,6 @@ struct Refining {
     max_triangles: usize,
     closed: bool,
     passes: usize,
-    /// Whether refinement has ended (converged or stopped by a budget).
-    ended: bool,
 }
 
 /// Makes the refiner of adaptive object `index` within what is left of `budget`.
@@ -368,38 +376,42 @@ fn start_adaptive(
     let name = o.mesh.get_ref().display().to_string();
     let count = scene.config.objects.len();
     let what = format!("object {}/{count} ({name})", index + 1);
-    let mirrors = scene.config.objects.iter().any(|o| o.material.mirror > 0.0);
-    let mut options = scene
-        .config
-        .subdivision
-        .adaptive_options(scheme, &scene.lights(), mirrors);
-    let max_triangles = options.max_triangles;
-    let affordable = adaptive_leaves_within(budget.left());
-    let by_budget = affordable < options.max_triangles;
-    options.max_triangles = options.max_triangles.min(affordable);
-    Refining {
+    let options =
+        scene
+            .config
+            .subdivision
+            .adaptive_options(scheme, &scene.lights(), has_mirrors(scene));
+    let mut r = Refining {
         index,
         name,
         what,
-        max_triangles,
+        max_triangles: options.max_triangles,
         refiner: AdaptiveRefiner::new(mesh, scheme, creases, options),
-        by_budget,
+        by_budget: false,
         closed: mesh.is_closed(),
         passes: 0,
-        ended: false,
-    }
+    };
+    r.limit_to(budget);
+    r
 }
 
 impl Refining {
-    /// Runs at most `passes` passes for `view`; whether refinement has ended.
-    fn refine<V: View>(&mut self, view: &V, passes: usize, progress: &Progress) -> bool {
+    /// Limits the leaves to what is left of `budget` (and to `subdivision.max_triangles`).
+    fn limit_to(&mut self, budget: &Budget) {
+        let affordable = adaptive_leaves_within(budget.left());
+        self.by_budget = affordable < self.max_triangles;
+        self.refiner
+            .set_max_triangles(self.max_triangles.min(affordable));
+    }
+
+    /// Runs at most `passes` passes for `view`.
+    fn refine<V: View>(&mut self, view: &V, passes: usize, progress: &Progress) {
         let phase = progress.phase(format!("refine {}", self.what));
         let (what, pass) = (&self.what, &mut self.passes);
-        self.ended = self.refiner.refine_passes(view, passes, |_, leaves| {
+        self.refiner.refine_passes(view, passes, |_, leaves| {
             *pass += 1;
             phase.set_message(format!("refine {what}: {pass} passes, {leaves} leaves"));
         });
-        self.ended
     }
 
     /// Tessellates the leaves, counts them against `budget` and warns if a budget stopped
@@ -546,7 +558,7 @@ pub fn subdivide_scene(scene: &Scene, progress: &Progress) -> Result<Subdivided,
         let t0 = Instant::now();
         let leaves: usize = refining
             .iter()
-            .filter(|r| !r.ended)
+            .filter(|r| !r.refiner.has_ended())
             .map(|r| r.refiner.leaf_count())
             .sum();
         let rays =
@@ -563,9 +575,7 @@ pub fn subdivide_scene(scene: &Scene, progress: &Progress) -> Result<Subdivided,
         for mut r in refining {
             let t0 = Instant::now();
             // What the objects finished before this one left of the budget.
-            let affordable = adaptive_leaves_within(budget.left());
-            r.by_budget = affordable < r.max_triangles;
-            r.refiner.set_max_triangles(r.max_triangles.min(affordable));
+            r.limit_to(&budget);
             match &depth {
                 Some(depth) => {
                     let view = OccludedView {

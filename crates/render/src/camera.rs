@@ -249,29 +249,37 @@ impl RaySet for SampleRect<'_> {
         let Some(depth) = self.depth else {
             return false;
         };
-        let cam = self.camera;
         // Large rectangles are kept whole by `restrict`: their leaves' children are asked.
-        if self.rect.len() > EXACT_TEST_MAX_PIXELS as usize {
+        let r = self.rect;
+        if r.len() > EXACT_TEST_MAX_PIXELS as usize {
             return false;
         }
-        // Every point of the volume is at least this far from the eye, along any ray.
-        let nearest = volume.distance_to(cam.eye);
-        let r = self.rect;
-        // Where the volume is entered before a pixel's nearest first hit now, it is seen
-        // (the cheap test), or else before its bound.
-        let enters = |x: u32, y: u32| {
-            cam.sample_offsets(x, y).filter_map(move |(dx, dy)| {
-                let (o, d) = cam.ray(f64::from(x) + dx, f64::from(y) + dy);
-                volume
-                    .ray_interval(o, d, f64::INFINITY)
-                    .map(|(enter, _)| enter)
-            })
-        };
-        let pixels = || (r.y0..r.y1).flat_map(|y| (r.x0..r.x1).map(move |x| (x, y)));
-        let seen_before = |bound: &dyn Fn(u32, u32) -> f64| {
-            pixels().any(|(x, y)| nearest <= bound(x, y) && enters(x, y).any(|e| e <= bound(x, y)))
-        };
-        !(seen_before(&|x, y| depth.nearest_hit(x, y)) || seen_before(&|x, y| depth.pixel(x, y)))
+        // Where each pixel's sample rays first enter the volume, once.
+        let cam = self.camera;
+        let mut entries = [(0u32, 0u32, 0f64); EXACT_TEST_MAX_PIXELS as usize];
+        let mut n = 0;
+        for (x, y) in (r.y0..r.y1).flat_map(|y| (r.x0..r.x1).map(move |x| (x, y))) {
+            let enter = cam
+                .sample_offsets(x, y)
+                .filter_map(|(dx, dy)| {
+                    let (o, d) = cam.ray(f64::from(x) + dx, f64::from(y) + dy);
+                    volume
+                        .ray_interval(o, d, f64::INFINITY)
+                        .map(|(enter, _)| enter)
+                })
+                .reduce(f64::min);
+            if let Some(e) = enter {
+                entries[n] = (x, y, e);
+                n += 1;
+            }
+        }
+        let entries = &entries[..n];
+        // Seen if entered before a pixel's nearest first hit now (the cheap test), or else
+        // before its bound.
+        !(entries
+            .iter()
+            .any(|&(x, y, e)| e <= depth.nearest_hit(x, y))
+            || entries.iter().any(|&(x, y, e)| e <= depth.pixel(x, y)))
     }
 }
 

@@ -28,7 +28,8 @@ use crate::camera::{Camera, Projection};
 /// What refinement may still make of a mesh.
 #[derive(Clone, Copy, Debug)]
 pub enum Change<'a> {
-    /// Nothing: its triangles are the final ones (a uniform or unsubdivided mesh).
+    /// Nothing: its triangles are the final ones (a uniform or unsubdivided mesh, or an
+    /// adaptive one whose refinement has ended).
     Final,
     /// A closed mesh still being refined: every later tessellation of it lies in the union
     /// of its current leaves' volumes ([`subtrace_subdiv::Enclosure`]).
@@ -158,56 +159,50 @@ impl DepthBounds {
         })
     }
 
-    /// The image's size in pixels.
-    pub fn size(&self) -> (u32, u32) {
-        (self.camera.width, self.camera.height)
-    }
-
     /// The bound of pixel `(x, y)`: no sample ray of it sees anything beyond this distance
     /// (traced now if it was not yet).
     pub fn pixel(&self, x: u32, y: u32) -> f64 {
-        let at = &self.pixels[(y * self.camera.width + x) as usize];
-        let bits = at.load(Ordering::Relaxed);
-        if bits != UNTRACED {
-            return f64::from(f32::from_bits(bits));
-        }
-        let cam = &self.camera;
-        let bound = cam
-            .sample_offsets(x, y)
-            .map(|(dx, dy)| {
-                let (_, d) = cam.ray(f64::from(x) + dx, f64::from(y) + dy);
-                self.bound_along(d)
-            })
-            .fold(0f32, f32::max);
-        // Another thread tracing the same pixel stores the same value.
-        at.store(bound.to_bits(), Ordering::Relaxed);
-        f64::from(bound)
+        self.memo(&self.pixels, x, y, |d| self.bound_along(d), 0.0, f32::max)
     }
 
     /// The nearest first hit of pixel `(x, y)`'s sample rays on the meshes as they are:
     /// never beyond [`DepthBounds::pixel`], and cheaper (traced now if it was not yet).
     pub fn nearest_hit(&self, x: u32, y: u32) -> f64 {
-        let at = &self.firsts[(y * self.camera.width + x) as usize];
+        let hit = |d: DVec3| {
+            let t = self
+                .bvh
+                .closest_hit(Vec3::ZERO, d.as_vec3(), 0.0, f32::INFINITY)
+                .map_or(f32::INFINITY, |h| h.at.t);
+            // Rounded down: the bound's own rounding only adds to it.
+            ((f64::from(t) - self.margin) as f32).next_down().max(0.0)
+        };
+        self.memo(&self.firsts, x, y, hit, f32::INFINITY, f32::min)
+    }
+
+    /// Pixel `(x, y)`'s entry of `cells`, or else `per_ray` of each of its sample rays'
+    /// unit directions folded from `start` by `fold`, kept there.
+    fn memo(
+        &self,
+        cells: &[AtomicU32],
+        x: u32,
+        y: u32,
+        per_ray: impl Fn(DVec3) -> f32,
+        start: f32,
+        fold: fn(f32, f32) -> f32,
+    ) -> f64 {
+        let at = &cells[(y * self.camera.width + x) as usize];
         let bits = at.load(Ordering::Relaxed);
         if bits != UNTRACED {
             return f64::from(f32::from_bits(bits));
         }
         let cam = &self.camera;
-        let nearest = cam
+        let value = cam
             .sample_offsets(x, y)
-            .map(|(dx, dy)| {
-                let (_, d) = cam.ray(f64::from(x) + dx, f64::from(y) + dy);
-                self.bvh
-                    .closest_hit(Vec3::ZERO, d.as_vec3(), 0.0, f32::INFINITY)
-                    .map_or(f32::INFINITY, |h| h.at.t)
-            })
-            .fold(f32::INFINITY, f32::min);
-        // Rounded down: the bound's own rounding only adds to it.
-        let nearest = ((f64::from(nearest) - self.margin) as f32)
-            .next_down()
-            .max(0.0);
-        at.store(nearest.to_bits(), Ordering::Relaxed);
-        f64::from(nearest)
+            .map(|(dx, dy)| per_ray(cam.ray(f64::from(x) + dx, f64::from(y) + dy).1))
+            .fold(start, fold);
+        // Another thread tracing the same pixel stores the same value.
+        at.store(value.to_bits(), Ordering::Relaxed);
+        f64::from(value)
     }
 
     /// The bound of the ray from the eye along the unit `d`.
@@ -234,7 +229,7 @@ impl DepthBounds {
                 else {
                     return f32::INFINITY;
                 };
-                let Some(p) = tree.exit(eye, d, out.max(t1), margin) else {
+                let Some(p) = tree.exit(d, out.max(t1), margin) else {
                     return f32::INFINITY;
                 };
                 // Nothing else crossed before `p`.
@@ -330,8 +325,8 @@ impl VolumeTree {
 
     /// The first distance past `t` along `eye + s·dir` at which no volume holds the point,
     /// stepping past the volumes that hold it; `None` after [`MAX_STEPS`] steps.
-    fn exit(&self, eye: DVec3, dir: DVec3, t: f64, margin: f64) -> Option<f64> {
-        let mut s = t;
+    fn exit(&self, dir: DVec3, t: f64, margin: f64) -> Option<f64> {
+        let (eye, mut s) = (self.eye, t);
         for _ in 0..MAX_STEPS {
             let q = eye + s * dir;
             let (mut held, mut next) = (false, s);

@@ -3,6 +3,8 @@
 //! the same leaves (uniform subdivision two levels below the deepest leaf, at the limit, and
 //! the same refinement run to its end), and the bound is not the current hit in disguise.
 
+mod common;
+
 use glam::{DVec3, Vec3};
 use subtrace_fixtures as fx;
 use subtrace_mesh::{BuildOptions, HalfEdgeMesh};
@@ -20,22 +22,7 @@ fn build(s: &fx::Soup) -> HalfEdgeMesh {
 
 /// A camera at a seeded random direction from the mesh, `samples × samples` per pixel.
 fn camera(mesh: &HalfEdgeMesh, seed: u64, samples: u32) -> Camera {
-    let (lo, hi) = mesh.bounding_box().unwrap();
-    let (c, d) = ((lo + hi) / 2.0, (hi - lo).length());
-    let mut rng = fx::Rng::new(seed);
-    let dir = DVec3::new(
-        rng.range(-1.0, 1.0),
-        rng.range(-1.0, 1.0),
-        rng.range(-1.0, 1.0),
-    )
-    .normalize_or(DVec3::Z);
-    let up = if dir.cross(DVec3::Y).length() > 0.1 {
-        DVec3::Y
-    } else {
-        DVec3::X
-    };
-    let projection = Projection::Pinhole { fov_y_deg: 40.0 };
-    let mut cam = Camera::new(c + 1.1 * d * dir, c, up, projection, 48, 36).unwrap();
+    let mut cam = common::camera_around(mesh, seed, 1.1, 48, 36);
     cam.samples = samples;
     cam.seed = seed;
     cam

@@ -1,11 +1,13 @@
 //! The ray search against independent checks: BVH closest hits equal a brute-force scan,
 //! and rays from inside closed, adaptively tessellated meshes never escape.
 
-use glam::{DVec3, Vec3};
+mod common;
+
+use glam::Vec3;
 use subtrace_fixtures::{self as fx, data_meshes_dir};
 use subtrace_mesh::{BuildOptions, HalfEdgeMesh, io};
+use subtrace_render::Bvh;
 use subtrace_render::triangle::PreparedRay;
-use subtrace_render::{Bvh, Camera, Projection};
 use subtrace_subdiv::{AdaptiveOptions, AdaptiveRefiner, Creases, Scheme, Tessellation};
 
 fn load(name: &str) -> HalfEdgeMesh {
@@ -15,22 +17,7 @@ fn load(name: &str) -> HalfEdgeMesh {
 
 /// An adaptive tessellation seen from a random camera: mixed levels, hanging vertices.
 fn tessellate(mesh: &HalfEdgeMesh, seed: u64, scheme: Scheme) -> Tessellation {
-    let (lo, hi) = mesh.bounding_box().unwrap();
-    let (c, d) = ((lo + hi) / 2.0, (hi - lo).length());
-    let mut rng = fx::Rng::new(seed);
-    let dir = DVec3::new(
-        rng.range(-1.0, 1.0),
-        rng.range(-1.0, 1.0),
-        rng.range(-1.0, 1.0),
-    )
-    .normalize_or(DVec3::Z);
-    let up = if dir.cross(DVec3::Y).length() > 0.1 {
-        DVec3::Y
-    } else {
-        DVec3::X
-    };
-    let projection = Projection::Pinhole { fov_y_deg: 40.0 };
-    let view = Camera::new(c + 1.2 * d * dir, c, up, projection, 96, 72).unwrap();
+    let view = common::camera_around(mesh, seed, 1.2, 96, 72);
     let max_level = if mesh.num_faces() > 5000 { 3 } else { 5 };
     let mut r = AdaptiveRefiner::new(
         mesh,

@@ -231,7 +231,6 @@ impl AdaptiveRefiner {
             return true;
         }
         let stats = &mut self.stats;
-        stats.base_triangles = self.growth.hierarchy.base_count();
         let cull = self.options.cull_back_facing && self.closed;
         let mut predicate = Predicate::new(view, self.options.criterion.clone(), cull);
         for _ in 0..passes {
@@ -273,6 +272,11 @@ impl AdaptiveRefiner {
                 break;
             }
         }
+        self.ended
+    }
+
+    /// Whether refinement has ended: no leaf satisfies `P`, or a budget stopped it.
+    pub fn has_ended(&self) -> bool {
         self.ended
     }
 

@@ -470,24 +470,25 @@ impl<R: RaySet> Predicate<R> {
                                         )
                                         .is_none_or(|g| g > c.geometry_pixels * pixel)
                                 };
-                            if hidden {
-                                if !casts_shadow_edge(patch, scratch) {
-                                    return None;
-                                }
+                            // A leaf whose cone cannot be made is split.
+                            let shows = if hidden {
+                                casts_shadow_edge(patch, scratch)
                             } else {
-                                // A leaf whose cone cannot be made is split.
-                                let shows = cone.as_ref().is_none_or(|cone| {
+                                cone.as_ref().is_none_or(|cone| {
                                     shows_error(h, t, source, cone, patch, c, view, pixel, scratch)
-                                });
-                                if !shows {
-                                    return None;
-                                }
-                                let sub = parent_rays.restrict(&volume)?;
-                                if sub.occluded(&volume) && !casts_shadow_edge(patch, scratch) {
-                                    return None;
-                                }
-                                return Some((t, sub));
+                                })
+                            };
+                            if !shows {
+                                return None;
                             }
+                            let sub = parent_rays.restrict(&volume)?;
+                            if !hidden
+                                && sub.occluded(&volume)
+                                && !casts_shadow_edge(patch, scratch)
+                            {
+                                return None;
+                            }
+                            return Some((t, sub));
                         }
                     }
                     parent_rays.restrict(&volume).map(|sub| (t, sub))

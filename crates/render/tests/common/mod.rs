@@ -91,3 +91,30 @@ pub fn blob_scene(width: u32, height: u32) -> (World, Camera) {
     };
     (world, camera)
 }
+
+/// A pinhole camera (40° field of view) at a seeded random direction from `mesh`'s centre,
+/// `distance` times its box's diagonal away, looking at the centre.
+pub fn camera_around(
+    mesh: &HalfEdgeMesh,
+    seed: u64,
+    distance: f64,
+    width: u32,
+    height: u32,
+) -> Camera {
+    let (lo, hi) = mesh.bounding_box().unwrap();
+    let (c, d) = ((lo + hi) / 2.0, (hi - lo).length());
+    let mut rng = subtrace_fixtures::Rng::new(seed);
+    let dir = DVec3::new(
+        rng.range(-1.0, 1.0),
+        rng.range(-1.0, 1.0),
+        rng.range(-1.0, 1.0),
+    )
+    .normalize_or(DVec3::Z);
+    let up = if dir.cross(DVec3::Y).length() > 0.1 {
+        DVec3::Y
+    } else {
+        DVec3::X
+    };
+    let projection = Projection::Pinhole { fov_y_deg: 40.0 };
+    Camera::new(c + distance * d * dir, c, up, projection, width, height).unwrap()
+}
