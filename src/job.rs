@@ -227,10 +227,10 @@ fn subdivide(
         Plan::Plain => {
             let tess = Tessellation {
                 positions: mesh.positions().to_vec(),
-                normals: Vec::new(),
                 triangles: mesh.triangles().collect(),
                 levels: vec![0; mesh.num_faces()],
                 base: (0..mesh.num_faces() as u32).collect(),
+                ..Tessellation::default()
             };
             let n = tess.triangles.len();
             let stats = ObjectStats {

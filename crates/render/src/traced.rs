@@ -124,7 +124,8 @@ impl TracedWorld {
         let mut n = if mesh.normals.is_empty() {
             ng
         } else {
-            let [na, nb, nc] = tri.map(|k| mesh.normals[k as usize]);
+            let corners = mesh.normal_indices.get(i as usize).unwrap_or(&tri);
+            let [na, nb, nc] = corners.map(|k| mesh.normals[k as usize]);
             (bary[0] * na + bary[1] * nb + bary[2] * nc).normalize_or(ng)
         };
         if n.dot(ng) < 0.0 {

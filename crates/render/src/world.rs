@@ -60,10 +60,15 @@ pub enum Light {
 pub struct RenderMesh {
     /// Positions.
     pub positions: Vec<Vec3>,
-    /// One unit normal per vertex (empty: flat shading).
+    /// Unit normals, one per vertex (empty: flat shading), then any that
+    /// `normal_indices` names beyond them.
     pub normals: Vec<Vec3>,
     /// Triangles.
     pub triangles: Vec<[u32; 3]>,
+    /// Per triangle, the indices into `normals` of its corners' normals (empty: the
+    /// vertices' own). Crease vertices have one normal per side
+    /// ([`Tessellation::normal_indices`]).
+    pub normal_indices: Vec<[u32; 3]>,
     /// Subdivision level per triangle (empty: level 0).
     pub levels: Vec<u8>,
     /// Base triangle per triangle (empty: the triangle's own index).
@@ -79,6 +84,7 @@ impl RenderMesh {
             positions: t.positions.iter().map(|p| p.as_vec3()).collect(),
             normals: t.normals.iter().map(|n| n.as_vec3()).collect(),
             triangles: t.triangles.clone(),
+            normal_indices: t.normal_indices.clone(),
             levels: t.levels.clone(),
             base: t.base.clone(),
             material,

@@ -13,9 +13,9 @@ use subtrace_mesh::HalfEdgeMesh;
 use crate::creases::Creases;
 use crate::enclosure::Enclosure;
 use crate::fan::Fan;
-use crate::hierarchy::{Hierarchy, NONE};
+use crate::hierarchy::{Hierarchy, NONE, Sides};
 use crate::image_error::Criterion;
-use crate::limit::vertex_limit;
+use crate::limit::{vertex_limit, vertex_sides};
 use crate::predicate::Predicate;
 use crate::scheme::Scheme;
 use crate::split::Growth;
@@ -159,7 +159,7 @@ impl AdaptiveRefiner {
             }
         }
         let h = &hierarchy;
-        let limits: Vec<(DVec3, DVec3)> = corner_of
+        let limits: Vec<(DVec3, DVec3, Sides)> = corner_of
             .par_iter()
             .enumerate()
             .map_init(
@@ -167,15 +167,20 @@ impl AdaptiveRefiner {
                 |(fan, scratch), (v, &(t, c))| {
                     if t == NONE || !fan.gather(h, t, c as usize) {
                         let p = h.pos(v as u32);
-                        return (p, DVec3::ZERO);
+                        return (p, DVec3::ZERO, Vec::new());
                     }
-                    vertex_limit(h, fan, scratch)
+                    let (limit, normal) = vertex_limit(h, fan, scratch);
+                    // Level-0 triangles are the base triangles.
+                    (limit, normal, vertex_sides(h, fan, scratch))
                 },
             )
             .collect();
-        for (v, (limit, normal)) in limits.into_iter().enumerate() {
+        for (v, (limit, normal, sides)) in limits.into_iter().enumerate() {
             hierarchy.vertices[v].limit = limit;
             hierarchy.vertices[v].normal = normal;
+            if !sides.is_empty() {
+                hierarchy.sides.insert(v as u32, sides);
+            }
         }
         Self {
             growth: Growth::new(hierarchy, options.max_triangles),

@@ -19,6 +19,7 @@
 //! vertex per level it takes part in.
 
 use glam::DVec3;
+use rustc_hash::FxHashMap;
 use subtrace_mesh::{HalfEdgeId, HalfEdgeMesh};
 
 use crate::creases::Creases;
@@ -188,6 +189,10 @@ pub enum HierarchyError {
     },
 }
 
+/// The sides of a vertex whose crease edges part its faces: per side, a base triangle on it
+/// and the side's unit limit normal (one entry per base triangle round a base vertex).
+pub type Sides = Vec<(u32, DVec3)>;
+
 /// The hierarchy of one mesh under one scheme.
 #[derive(Clone, Debug)]
 pub struct Hierarchy {
@@ -201,6 +206,11 @@ pub struct Hierarchy {
     pub(crate) level_vertices: Vec<LevelVertex>,
     /// All vertex identities; the input vertices first.
     pub(crate) vertices: Vec<Vertex>,
+    /// The vertices whose crease edges part their faces into two or more sides (crease
+    /// vertices and corners, Loop): per vertex identity, the unit limit normal of each side
+    /// with a base triangle on that side (every triangle at the vertex descends from one of
+    /// them).
+    pub(crate) sides: FxHashMap<u32, Sides>,
 }
 
 #[inline]
@@ -268,6 +278,7 @@ impl Hierarchy {
             tris,
             level_vertices,
             vertices,
+            sides: FxHashMap::default(),
         }
     }
 
@@ -321,6 +332,20 @@ impl Hierarchy {
         self.vertices.len()
     }
 
+    /// The unit limit normal of the side of vertex identity `v` that base triangle `base`
+    /// lies on, where `v`'s crease edges part its faces into two or more sides (Loop);
+    /// `None` where `v` has one tangent plane (its [`Vertex::normal`]) or `base` is on none of
+    /// its sides.
+    pub fn side_normal(&self, v: u32, base: u32) -> Option<DVec3> {
+        let sides = self.sides.get(&v)?;
+        sides.iter().find(|&&(b, _)| b == base).map(|&(_, n)| n)
+    }
+
+    /// Whether some vertex has more than one side (see [`Hierarchy::side_normal`]).
+    pub fn has_sides(&self) -> bool {
+        !self.sides.is_empty()
+    }
+
     /// The identity of level vertex `lv` (crate-internal: `lv` must exist).
     #[inline]
     pub(crate) fn identity(&self, lv: u32) -> &Vertex {
@@ -332,6 +357,11 @@ impl Hierarchy {
         self.tris.capacity() * size_of::<Tri>()
             + self.level_vertices.capacity() * size_of::<LevelVertex>()
             + self.vertices.capacity() * size_of::<Vertex>()
+            + self
+                .sides
+                .values()
+                .map(|s| s.capacity() * size_of::<(u32, DVec3)>() + 48)
+                .sum::<usize>()
     }
 
     /// The number of base triangles.

@@ -72,9 +72,6 @@ pub struct ErrorCriterion {
     /// Leaves straddling a terminator are split while larger than this many pixels.
     /// Default 2.
     pub terminator_pixels: f64,
-    /// Leaves with a corner on a crease are split while larger than this many pixels.
-    /// Default 1.
-    pub crease_pixels: f64,
     /// `G(t)` allowed where the leaf may turn edge-on to the eye (on a silhouette), in
     /// pixels. Default 0.02.
     pub silhouette_pixels: f64,
@@ -89,7 +86,6 @@ impl Default for ErrorCriterion {
             shading_degrees: 0.25,
             lights: Vec::new(),
             terminator_pixels: 2.0,
-            crease_pixels: 1.0,
             silhouette_pixels: 0.02,
         }
     }

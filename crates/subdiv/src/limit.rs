@@ -8,7 +8,7 @@ use subtrace_mesh::HalfEdgeMesh;
 
 use crate::attribute::Attribute;
 use crate::fan::{Fan, FanEdge, FanVertex};
-use crate::hierarchy::{Hierarchy, Tri};
+use crate::hierarchy::{Hierarchy, Sides, Tri};
 use crate::level::Level;
 use crate::neighbourhood::RingValues;
 use crate::scheme::{Scheme, VertexNeighbourhood};
@@ -45,26 +45,8 @@ pub fn edge_point_limit(
     if h.scheme == Scheme::Butterfly {
         return (m_pos, DVec3::ZERO);
     }
-    let (fa, fb) = (&fans[j], &fans[(j + 1) % 3]);
-    let (a, b, c) = (tri.v[j], tri.v[(j + 1) % 3], tri.v[(j + 2) % 3]);
-    let ja = fa.position_of(b).expect("b in a's ring");
-    let jb = fb.position_of(a).expect("a in b's ring");
-    let (na, nbn) = (fa.ring.len(), fb.ring.len());
-    let a1 = stencil::vertex_point(Scheme::Loop, &FanVertex { h, fan: fa }, scratch);
-    let b1 = stencil::vertex_point(Scheme::Loop, &FanVertex { h, fan: fb }, scratch);
-    let edge = |fan: &Fan, j: usize| stencil::loop_edge_point(&FanEdge { h, fan, j });
-    let bc = edge(fb, fb.position_of(c).expect("c in b's ring"));
-    let ca = edge(fa, fa.position_of(c).expect("c in a's ring"));
+    let (ring, len) = virtual_ring(h, tri, fans, j, scratch);
     let boundary = tri.is_boundary(j);
-    let mut ring = [b1, bc, ca, a1, DVec3::ZERO, DVec3::ZERO];
-    let len = if boundary {
-        4
-    } else {
-        // d: across the edge, before b in a's ring (and after a in b's).
-        ring[4] = edge(fa, (ja + na - 1) % na);
-        ring[5] = edge(fb, (jb + 1) % nbn);
-        6
-    };
     let creases: &[usize] = if tri.is_crease(j) { &[0, 3] } else { &[] };
     let n = RingValues {
         centre: m_pos,
@@ -77,6 +59,84 @@ pub fn edge_point_limit(
         ),
     };
     stencil::loop_limit(&n, scratch)
+}
+
+/// The unit limit normals on the two sides of the edge point of edge `j` of `tri` (at
+/// `m_pos`) when that edge lies on a tagged crease inside the mesh (Loop): `[tri's side, the
+/// other side]`, from the same virtual ring as [`edge_point_limit`]. `None` for any other
+/// edge, and for the butterfly.
+///
+/// # Panics
+///
+/// If the fans are not those of `tri`'s corners (a bug).
+pub fn edge_point_sides(
+    h: &Hierarchy,
+    tri: &Tri,
+    fans: &[Fan; 3],
+    j: usize,
+    m_pos: DVec3,
+    scratch: &mut Vec<DVec3>,
+) -> Option<[DVec3; 2]> {
+    if h.scheme == Scheme::Butterfly || !tri.is_crease(j) || tri.is_boundary(j) {
+        return None;
+    }
+    let (ring, len) = virtual_ring(h, tri, fans, j, scratch);
+    stencil::loop_sector_normals(m_pos, &ring[..len], false, &[0, 3], scratch);
+    Some([scratch[0], scratch[1]])
+}
+
+/// The unit limit normal of each side of a base-mesh vertex whose crease edges part its fan
+/// `fan` into two or more sectors, paired with the fan's triangles: one `(triangle, normal)`
+/// per triangle of the fan (Loop; empty for one sector and for the butterfly).
+pub fn vertex_sides(h: &Hierarchy, fan: &Fan, scratch: &mut Vec<DVec3>) -> Sides {
+    if h.scheme == Scheme::Butterfly {
+        return Vec::new();
+    }
+    let creases: Vec<usize> = (0..fan.ring.len()).filter(|&j| fan.crease[j]).collect();
+    let ring: Vec<DVec3> = fan.ring.iter().map(|&r| h.pos(r)).collect();
+    stencil::loop_sector_normals(h.pos(fan.center), &ring, fan.boundary, &creases, scratch);
+    if scratch.is_empty() {
+        return Vec::new();
+    }
+    let last = creases.len() - 1;
+    fan.tris
+        .iter()
+        .enumerate()
+        .map(|(j, &(t, _))| {
+            // Face j lies in the sector that starts at the last crease at or before j.
+            let s = creases.iter().rposition(|&c| c <= j).unwrap_or(last);
+            (t, scratch[s])
+        })
+        .collect()
+}
+
+/// The virtual level-`k + 1` ring of the edge point of edge `j` of `tri` and its length
+/// (6 inside, 4 on the boundary).
+fn virtual_ring(
+    h: &Hierarchy,
+    tri: &Tri,
+    fans: &[Fan; 3],
+    j: usize,
+    scratch: &mut Vec<DVec3>,
+) -> ([DVec3; 6], usize) {
+    let (fa, fb) = (&fans[j], &fans[(j + 1) % 3]);
+    let (a, b, c) = (tri.v[j], tri.v[(j + 1) % 3], tri.v[(j + 2) % 3]);
+    let ja = fa.position_of(b).expect("b in a's ring");
+    let jb = fb.position_of(a).expect("a in b's ring");
+    let (na, nbn) = (fa.ring.len(), fb.ring.len());
+    let a1 = stencil::vertex_point(Scheme::Loop, &FanVertex { h, fan: fa }, scratch);
+    let b1 = stencil::vertex_point(Scheme::Loop, &FanVertex { h, fan: fb }, scratch);
+    let edge = |fan: &Fan, j: usize| stencil::loop_edge_point(&FanEdge { h, fan, j });
+    let bc = edge(fb, fb.position_of(c).expect("c in b's ring"));
+    let ca = edge(fa, fa.position_of(c).expect("c in a's ring"));
+    let mut ring = [b1, bc, ca, a1, DVec3::ZERO, DVec3::ZERO];
+    if tri.is_boundary(j) {
+        return (ring, 4);
+    }
+    // d: across the edge, before b in a's ring (and after a in b's).
+    ring[4] = edge(fa, (ja + na - 1) % na);
+    ring[5] = edge(fb, (jb + 1) % nbn);
+    (ring, 6)
 }
 
 /// Loop limit values (positions or any attribute) of every vertex of `level`.

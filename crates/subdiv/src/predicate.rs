@@ -145,7 +145,6 @@ fn on_silhouette(t: &Tri, cone: &NormalCone, sight: [DVec3; 3]) -> bool {
 ///
 /// - `G(t)` above `silhouette_pixels` where the leaf may turn edge-on to the frame's rays
 ///   or has a crease or boundary edge, above `geometry_pixels` elsewhere;
-/// - for a leaf with a corner on a crease, a size above `crease_pixels`;
 /// - for a Loop leaf longer than a pixel that a light may reach (any leaf, when no lights
 ///   are given) and whose own fans are complete, a shown normal off the limit normal at its
 ///   edge points by more than `shading_degrees` (weighted by the shading's sensitivity,
@@ -184,16 +183,6 @@ pub(crate) fn shows_error<V: View>(
         return true;
     }
     let size = cone.longest_edge();
-    // A crease vertex has one normal in the tessellation, which the triangles of both sides
-    // interpolate: the band it shades wrongly is one leaf wide. (The fans are the leaf's
-    // corners', or an ancestor's, which then stands in for them.)
-    let crease_corner = patch.fans.iter().any(|f| {
-        let open = |j: usize| f.boundary && (j == 0 || j + 1 == f.ring.len());
-        f.crease.iter().enumerate().any(|(j, &c)| c && !open(j))
-    });
-    if crease_corner && size > c.crease_pixels * pixel {
-        return true;
-    }
     let lit = c.lights.is_empty() || c.lights.iter().any(|l| cone.faces(cone.towards(l)));
     // The spread allowed grows as the leaf shrinks below `shading_pixels`: an interpolated
     // normal errs over fewer pixels. Not for the butterfly, whose normals the tessellation

@@ -7,7 +7,7 @@ use glam::DVec3;
 
 use crate::fan::{FanVertex, Patch, PatchEdge};
 use crate::hierarchy::{Hierarchy, LevelVertex, NONE, Tri, Vertex};
-use crate::limit::edge_point_limit;
+use crate::limit::{edge_point_limit, edge_point_sides};
 use crate::stencil;
 
 /// The hierarchy as it grows: the leaves made since the predicate last saw them, the leaf
@@ -126,6 +126,13 @@ impl Splitter {
         let pos = stencil::edge_point(h.scheme, &PatchEdge::new(h, tri, fans, j), masks);
         let (limit, normal) = edge_point_limit(h, tri, fans, j, pos, &mut self.scratch);
         let vertex = h.vertices.len() as u32;
+        if let Some([here, there]) = edge_point_sides(h, tri, fans, j, pos, &mut self.scratch)
+            && let Some((n, _)) = tri.neighbour(j)
+        {
+            let other = h.tris[n as usize].base;
+            h.sides
+                .insert(vertex, vec![(tri.base, here), (other, there)]);
+        }
         h.vertices.push(Vertex {
             level: tri.level + 1,
             limit,

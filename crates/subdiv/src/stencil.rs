@@ -218,6 +218,83 @@ pub fn loop_limit_normal_of_ring(center: DVec3, ring: &[DVec3], nb: &VertexNeigh
         .unwrap_or_else(|| ring_fan_normal(center, ring, nb.boundary).normalize_or_zero())
 }
 
+/// Loop's unit limit normal on each *side* of a vertex whose crease edges part its faces
+/// into two or more sectors, where the limit surface has one tangent plane per sector
+/// (`docs/algorithm.md`, "Limit evaluation"). `creases` are the ring positions whose edge
+/// from the centre is a crease (boundary edges included), ascending; sector `s` holds the
+/// faces `(centre, r_j, r_{j+1})` for `j` from `creases[s]` up to `creases[s + 1]`, and on an
+/// interior vertex the last sector wraps round from the last crease to the first. `out` gets
+/// one normal per sector, in that order; it is left empty when the faces form one sector
+/// (no crease or a dart inside, a boundary vertex with no tagged edge).
+///
+/// - A crease vertex (two crease edges inside) has the sector tangents of
+///   [`loop_limit_normal_of_ring`], whose normalised sum is its vertex normal.
+/// - A corner (three or more) keeps its position, and each crease curve leaves it along its
+///   first control edge (the curve's end rule halves that edge at every level). A side of
+///   one or two faces has no interior eigenvalue above the curves' 1/2, so its tangent plane
+///   is spanned by its two crease edges `r_a − v` and `r_b − v` (where they are within about
+///   3° of parallel, the side's area-weighted face normal stands in). A wider side has an
+///   interior eigenvalue of 1/2 or more (`3/8 + 1/4 cos(π/m)` for `m` faces), where these
+///   rules give no tangent plane the curves span (Biermann, Levin and Zorin 2000 change
+///   the rules for that reason); it keeps the corner's own normal, as
+///   [`loop_limit_normal_of_ring`] gives it.
+pub fn loop_sector_normals(
+    center: DVec3,
+    ring: &[DVec3],
+    boundary: bool,
+    creases: &[usize],
+    out: &mut Vec<DVec3>,
+) {
+    out.clear();
+    let sectors = if boundary {
+        creases.len().saturating_sub(1)
+    } else {
+        creases.len()
+    };
+    if sectors < 2 {
+        return;
+    }
+    let n = ring.len();
+    let corner = creases.len() > 2;
+    let own = ring_fan_normal(center, ring, boundary).normalize_or_zero();
+    let mut sector = Vec::with_capacity(n + 1);
+    for s in 0..sectors {
+        let (a, b) = (creases[s], creases[(s + 1) % creases.len()]);
+        sector.clear();
+        let mut j = a;
+        loop {
+            sector.push(ring[j]);
+            if j == b && sector.len() > 1 {
+                break;
+            }
+            j = (j + 1) % n;
+        }
+        let fan = ring_fan_normal(center, &sector, true);
+        let faces = sector.len() - 1;
+        let normal = match (corner, faces) {
+            (false, _) => sector_normal(center, &sector),
+            (true, 3..) => {
+                out.push(own);
+                continue;
+            }
+            (true, _) => {
+                let (ea, eb) = (sector[0] - center, sector[faces] - center);
+                let c = ea.cross(eb);
+                if c.length() > 0.05 * ea.length() * eb.length() {
+                    if c.dot(fan) < 0.0 { -c } else { c }
+                } else {
+                    fan
+                }
+            }
+        };
+        out.push(
+            normal
+                .try_normalize()
+                .unwrap_or_else(|| fan.normalize_or_zero()),
+        );
+    }
+}
+
 /// `(Σ cos(2πj/n) v_j) × (Σ sin(2πj/n) v_j)`, as [`loop_scheme::interior_tangents`] gives,
 /// without building the masks.
 fn interior_normal(ring: &[DVec3]) -> DVec3 {
@@ -263,6 +340,32 @@ pub fn ring_fan_normal(center: DVec3, ring: &[DVec3], open: bool) -> DVec3 {
 mod tests {
     use super::*;
     use crate::neighbourhood::RingValues;
+
+    #[test]
+    fn a_corners_sides_face_the_way_their_faces_do_even_past_half_a_turn() {
+        // A corner in the plane z = 0 (a little raised at the corner), its ring at 0°, 170°,
+        // 340° and 350°, creases at the first, third and fourth: one side of two faces
+        // spanning 340°, whose crease edges' cross product points down, and two of one face.
+        let ring: Vec<DVec3> = [0.0f64, 170.0, 340.0, 350.0]
+            .iter()
+            .map(|a| DVec3::new(a.to_radians().cos(), a.to_radians().sin(), 0.0))
+            .collect();
+        let centre = DVec3::new(0.0, 0.0, 0.05);
+        let mut sides = Vec::new();
+        loop_sector_normals(centre, &ring, false, &[0, 2, 3], &mut sides);
+        assert_eq!(sides.len(), 3);
+        for (s, n) in sides.iter().enumerate() {
+            assert!(
+                n.z > 0.9 && (n.length() - 1.0).abs() < 1e-12,
+                "side {s}: {n}"
+            );
+        }
+        // One side only: nothing to part.
+        loop_sector_normals(centre, &ring, false, &[1], &mut sides);
+        assert!(sides.is_empty());
+        loop_sector_normals(centre, &ring, true, &[0, 3], &mut sides);
+        assert!(sides.is_empty());
+    }
 
     #[test]
     fn the_fast_paths_agree_with_the_masks() {

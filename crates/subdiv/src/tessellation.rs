@@ -8,6 +8,7 @@
 use glam::DVec3;
 
 use rayon::prelude::*;
+use rustc_hash::FxHashMap;
 
 use crate::hierarchy::{Hierarchy, NONE, Tri};
 use crate::limit::gouraud_normals_of;
@@ -18,10 +19,17 @@ use crate::scheme::Scheme;
 pub struct Tessellation {
     /// Vertex positions (on the limit surface).
     pub positions: Vec<DVec3>,
-    /// One unit normal per vertex.
+    /// Unit normals: one per vertex (`normals[v]` for vertex `v`), then, where
+    /// [`Tessellation::normal_indices`] is not empty, the normals of the sides of crease
+    /// vertices and corners.
     pub normals: Vec<DVec3>,
     /// Triangles, counter-clockwise.
     pub triangles: Vec<[u32; 3]>,
+    /// Per triangle, the indices into `normals` of its corners' normals; empty when every
+    /// corner takes its vertex's normal. A vertex on a crease has one tangent plane per
+    /// side, so the triangles on each side name that side's normal there
+    /// (`Hierarchy::side_normal`).
+    pub normal_indices: Vec<[u32; 3]>,
     /// The level of the leaf each triangle comes from.
     pub levels: Vec<u8>,
     /// The base triangle each triangle descends from.
@@ -74,6 +82,9 @@ impl Tessellation {
         out.levels.reserve_exact(total);
         out.base.reserve_exact(total);
         let mut leaves = Vec::with_capacity(total);
+        if h.has_sides() {
+            out.normal_indices = side_normal_indices(h, &chunks, &index, &mut out.normals);
+        }
         for chunk in chunks {
             leaves.extend(chunk.leaves);
             out.triangles
@@ -85,6 +96,12 @@ impl Tessellation {
             out.normals = gouraud_normals_of(&out.positions, &out.triangles);
         }
         (out, leaves)
+    }
+
+    /// The normals of triangle `t`'s corners.
+    pub fn corner_normals(&self, t: usize) -> [DVec3; 3] {
+        let n = self.normal_indices.get(t).unwrap_or(&self.triangles[t]);
+        n.map(|i| self.normals[i as usize])
     }
 
     /// Edges used by other than exactly two triangles, and edges used twice in the same
@@ -114,6 +131,40 @@ impl Tessellation {
         }
         (bad, misoriented)
     }
+}
+
+/// [`Tessellation::normal_indices`] of the chunks' triangles (vertices numbered by
+/// `index`), appending each side normal they use to `normals` once.
+fn side_normal_indices(
+    h: &Hierarchy,
+    chunks: &[Chunk],
+    index: &[u32],
+    normals: &mut Vec<DVec3>,
+) -> Vec<[u32; 3]> {
+    let mut sided = vec![false; h.vertices.len()];
+    for &v in h.sides.keys() {
+        sided[v as usize] = true;
+    }
+    let mut slot: FxHashMap<(u32, u32), u32> = FxHashMap::default();
+    let mut out = Vec::with_capacity(chunks.iter().map(|c| c.triangles.len()).sum());
+    for chunk in chunks {
+        for (tri, &leaf) in chunk.triangles.iter().zip(&chunk.leaves) {
+            let base = h.tris[leaf as usize].base;
+            out.push(tri.map(|v| {
+                if sided[v as usize]
+                    && let Some(n) = h.side_normal(v, base)
+                {
+                    *slot.entry((v, base)).or_insert_with(|| {
+                        normals.push(n);
+                        (normals.len() - 1) as u32
+                    })
+                } else {
+                    index[v as usize]
+                }
+            }));
+        }
+    }
+    out
 }
 
 /// The triangles of the leaves among `tris` (triangles `first..` of `h`), through the

@@ -132,9 +132,15 @@ impl UniformSubdivision {
     pub fn tessellation(&self) -> Tessellation {
         let fine = &self.finest().mesh;
         let levels = self.levels.len() - 1;
+        let mut normals = self.normals();
+        let normal_indices = match self.scheme {
+            Scheme::Loop => side_normal_indices(self.finest(), &mut normals),
+            Scheme::Butterfly => Vec::new(),
+        };
         Tessellation {
             positions: self.limit_positions(),
-            normals: self.normals(),
+            normals,
+            normal_indices,
             triangles: fine.triangles().collect(),
             levels: vec![levels as u8; fine.num_faces()],
             base: (0..fine.num_faces() as u64)
@@ -142,6 +148,47 @@ impl UniformSubdivision {
                 .collect(),
         }
     }
+}
+
+/// [`Tessellation::normal_indices`] of `level`'s faces: at every vertex whose crease edges
+/// part its faces into two or more sides, each face's corner names its side's Loop limit
+/// normal, appended to `normals` (one per vertex on entry). Empty when no vertex has two
+/// sides.
+fn side_normal_indices(level: &Level, normals: &mut Vec<DVec3>) -> Vec<[u32; 3]> {
+    let mesh = &level.mesh;
+    let mut candidate = vec![false; mesh.num_vertices()];
+    for e in level.creases.edges() {
+        let (a, b) = mesh.edge_vertices(e);
+        candidate[a.idx()] = true;
+        candidate[b.idx()] = true;
+    }
+    let positions = mesh.positions();
+    let mut star = Star::default();
+    let (mut ring, mut sides) = (Vec::new(), Vec::new());
+    let mut out: Vec<[u32; 3]> = Vec::new();
+    for v in mesh.vertices().filter(|v| candidate[v.idx()]) {
+        star.gather(mesh, &level.creases, v);
+        ring.clear();
+        ring.extend(star.ring.iter().map(|r| positions[r.idx()]));
+        let centre = positions[v.idx()];
+        stencil::loop_sector_normals(centre, &ring, star.boundary, &star.creases, &mut sides);
+        if sides.is_empty() {
+            continue;
+        }
+        if out.is_empty() {
+            out = mesh.triangles().collect();
+        }
+        let first = normals.len() as u32;
+        normals.extend_from_slice(&sides);
+        let last = star.creases.len() - 1;
+        for (j, h) in mesh.outgoing_ccw(v).enumerate() {
+            // The face of the j-th outgoing half-edge is (v, r_j, r_{j+1}); v is its
+            // corner h mod 3.
+            let s = star.creases.iter().rposition(|&c| c <= j).unwrap_or(last);
+            out[mesh.face(h).idx()][h.idx() % 3] = first + s as u32;
+        }
+    }
+    out
 }
 
 /// First and second child half-edge of parent half-edge `3f + j` (from its origin to the

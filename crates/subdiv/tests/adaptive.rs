@@ -234,6 +234,73 @@ fn refined_everywhere_it_is_uniform_subdivision_pushed_to_the_limit() {
 }
 
 #[test]
+fn refined_everywhere_with_creases_each_side_of_a_crease_has_uniforms_normal() {
+    // The cube's edges (corners of three sides), fandisk's sharp edges (crease vertices and
+    // corners), and the mechanical part's.
+    for (name, angle) in [
+        ("cube", 30.0),
+        ("fandisk", 40.0),
+        ("mech-holes-shark", 40.0),
+    ] {
+        let mesh = load(name);
+        let creases = Creases::by_dihedral_angle(&mesh, angle);
+        let levels = 2u8;
+        let mut r = AdaptiveRefiner::new(
+            &mesh,
+            Scheme::Loop,
+            &creases,
+            AdaptiveOptions {
+                max_level: levels,
+                ..Default::default()
+            },
+        );
+        r.refine(&EverythingView {
+            eye: DVec3::new(100.0, 0.0, 0.0),
+            epsilon: 0.0,
+        });
+        let tess = r.tessellate();
+        let u = refine_uniform(&mesh, Scheme::Loop, usize::from(levels), &creases).tessellation();
+        assert!(!tess.normal_indices.is_empty() && !u.normal_indices.is_empty());
+        let h = r.hierarchy();
+        let (mut sided, mut parted) = (0, 0);
+        for (k, (t, _)) in h.leaves().enumerate() {
+            let f = h.canonical_index(t) as usize;
+            let (got, want) = (tess.corner_normals(k), u.corner_normals(f));
+            for i in 0..3 {
+                let (v, uv) = (tess.triangles[k][i] as usize, u.triangles[f][i] as usize);
+                let stand_in = got[i] == tess.normals[v];
+                assert_eq!(
+                    tess.normal_indices[k][i] as usize == v,
+                    u.normal_indices[f][i] as usize == uv,
+                    "{name}: leaf {t} corner {i} sided one way only"
+                );
+                if tess.normal_indices[k][i] as usize == v || stand_in {
+                    // One side, or a corner's wide side, which keeps the corner's normal:
+                    // at corners and darts the limit stencils are not exact (their 1-rings
+                    // do not subdivide by the smooth rules), so those normals depend on the
+                    // level they are made at, and the hierarchy makes them earlier.
+                    continue;
+                }
+                sided += 1;
+                assert!(
+                    (got[i] - want[i]).length() <= 1e-9,
+                    "{name}: leaf {t} corner {i}: {} vs {}",
+                    got[i],
+                    want[i]
+                );
+                if got[i].angle_between(tess.normals[v]) > 0.05 {
+                    parted += 1;
+                }
+            }
+        }
+        assert!(
+            parted > 0 && sided >= parted,
+            "{name}: {sided} sided, {parted} parted"
+        );
+    }
+}
+
+#[test]
 fn tessellations_of_closed_meshes_are_watertight_for_random_views() {
     for name in MESHES {
         let mesh = load(name);

@@ -264,3 +264,109 @@ fn limit_normals_match_the_level_8_faces_at_boundary_vertices() {
     let e = max_normal_error(&disc, &Creases::none(), |v| disc.valence(v) > 2);
     assert!(e < 1e-3, "{e}");
 }
+
+/// Every side of every vertex with two or more sides: the side normal the tessellation gives
+/// the base faces' corners there ([`subtrace_subdiv::Tessellation::normal_indices`]), the
+/// vertex's normal (the sides' average), the normalised sum of the level-`deep` face normals
+/// at the vertex on that side (face `f` of level 0 has its corner-`i` descendant at level
+/// `k` at `4^k f + i (4^k − 1)/3` in the canonical numbering), and the side's face count.
+fn sides_against_deep_faces(
+    mesh: &HalfEdgeMesh,
+    creases: &Creases,
+    deep: u32,
+) -> Vec<(DVec3, DVec3, DVec3, usize)> {
+    let base = refine_uniform(mesh, Scheme::Loop, 0, creases).tessellation();
+    let fine = refine_uniform(mesh, Scheme::Loop, deep as usize, creases);
+    let fine = &fine.finest().mesh;
+    let k = 4u32.pow(deep);
+    let mut sides: std::collections::BTreeMap<u32, (DVec3, DVec3, usize)> = Default::default();
+    for (f, names) in base.normal_indices.iter().enumerate() {
+        for (i, &n) in names.iter().enumerate() {
+            if (n as usize) >= base.positions.len() {
+                let corner = subtrace_mesh::FaceId(f as u32 * k + i as u32 * (k - 1) / 3);
+                let vertex = base.normals[base.triangles[f][i] as usize];
+                let side = sides.entry(n).or_insert((vertex, DVec3::ZERO, 0));
+                side.1 += fine.face_normal(corner);
+                side.2 += 1;
+                if std::env::var_os("DBG").is_some() && side.2 == 1 {
+                    let v = subtrace_mesh::VertexId(base.triangles[f][i]);
+                    eprintln!(
+                        "side {n} vertex {} creases {:?} valence {} pos {:?}",
+                        v.idx(),
+                        mesh.outgoing_ccw(v)
+                            .filter(|&h| creases.is_crease(mesh, mesh.edge(h)))
+                            .map(|h| mesh.dest(h).idx())
+                            .collect::<Vec<_>>(),
+                        mesh.valence(v),
+                        mesh.outgoing_ccw(v)
+                            .map(|h| creases.is_crease(mesh, mesh.edge(h)))
+                            .collect::<Vec<_>>()
+                    );
+                }
+            }
+        }
+    }
+    sides
+        .into_iter()
+        .map(|(n, (vertex, faces, count))| {
+            (base.normals[n as usize], vertex, faces.normalize(), count)
+        })
+        .collect()
+}
+
+/// Checks each side normal against the faces on its side at levels 5 and 7: the faces
+/// converge to it (under these crease rules at a rate set by the side's width: about 1/2
+/// per level for three faces, 0.75 for four, 0.9 for five), so their angle to it shrinks by
+/// at least 0.85 over the two levels, and, where the sides part by more than 3°, it is at
+/// most half the angle to the vertex's average normal (below it for the slow sides of four
+/// or more faces), so swapped or averaged sides fail. A
+/// corner's sides of three or more faces keep the corner's normal
+/// (`stencil::loop_sector_normals`) and are not compared. Returns the number of sides
+/// compared and the largest angle at level 7.
+fn check_sides(mesh: &HalfEdgeMesh, creases: &Creases, what: &str) -> (usize, f64) {
+    let deep = sides_against_deep_faces(mesh, creases, 7);
+    let coarse = sides_against_deep_faces(mesh, creases, 5);
+    let (mut compared, mut worst) = (0, 0.0f64);
+    for (&(side, vertex, faces, count), &(_, _, faces5, _)) in deep.iter().zip(&coarse) {
+        if side == vertex {
+            continue;
+        }
+        compared += 1;
+        let (e7, e5) = (side.angle_between(faces), side.angle_between(faces5));
+        worst = worst.max(e7);
+        assert!(e7 <= 0.85 * e5 + 1e-6, "{what}: {count} faces, {e5} → {e7}");
+        if side.angle_between(vertex) > 0.05 {
+            let averaged = vertex.angle_between(faces);
+            let share = if count <= 3 { 0.5 } else { 1.0 };
+            assert!(e7 < share * averaged, "{what}: {e7} against {averaged}");
+        }
+    }
+    (compared, worst)
+}
+
+#[test]
+fn side_normals_match_the_deep_faces_on_each_side_of_creases_and_corners() {
+    // The cube's twelve edges: every vertex a corner of three sides (flat, so exact).
+    let cube = build(&fx::cube());
+    let creases = Creases::by_dihedral_angle(&cube, 30.0);
+    let (n, worst) = check_sides(&cube, &creases, "cube");
+    assert!(n == 24 && worst < 1e-9, "{n} {worst}");
+    // A closed loop of creases round a torus: two sides at each of its eight vertices.
+    let torus = build(&fx::perturbed(fx::torus(8, 5), 4, 0.03));
+    let ring = torus.edges().filter(|&e| {
+        let (a, b) = torus.edge_vertices(e);
+        a.idx() % 5 == 0 && b.idx() % 5 == 0
+    });
+    let creases = Creases::from_edges(&torus, ring);
+    let (n, worst) = check_sides(&torus, &creases, "torus");
+    assert!(n == 16 && worst < 0.002, "{n} {worst}");
+    // Creases on perturbed icospheres: crease vertices, darts and corners mixed.
+    let mut total = 0;
+    for seed in 0..6 {
+        let ico = build(&fx::perturbed(fx::icosphere(1), seed, 0.1));
+        let edges = ico.edges().filter(|e| e.idx() % 7 == seed as usize);
+        let creases = Creases::from_edges(&ico, edges);
+        total += check_sides(&ico, &creases, &format!("icosphere {seed}")).0;
+    }
+    assert!(total > 40, "{total} sides");
+}
