@@ -17,8 +17,8 @@ use subtrace_subdiv::{
 
 use crate::exit::CliError;
 use crate::memory::{
-    ADAPTIVE_RENDER_BYTES_PER_TRIANGLE, adaptive_leaves_within, default_budget_bytes, gib,
-    uniform_render_estimate_bytes,
+    ADAPTIVE_RENDER_BYTES_PER_TRIANGLE, UNIFORM_RENDER_BYTES_PER_TRIANGLE, adaptive_leaves_within,
+    budget_origin, default_budget_bytes, gib, uniform_render_estimate_bytes,
 };
 use crate::mesh_input::load_mesh;
 use crate::progress::Progress;
@@ -174,11 +174,12 @@ pub fn plan(scene: &Scene, meshes: &[HalfEdgeMesh]) -> Result<(Vec<Plan>, Budget
     let film = Film::bytes_for(w, h);
     if film > bytes {
         return Err(CliError::bad_input(anyhow!(
-            "{}: a {w}×{h} image needs about {:.1} GiB of film ({} bytes per pixel); the budget is {:.1} GiB (a quarter of this machine's memory, or SUBTRACE_MEMORY_BUDGET_MIB)",
+            "{}: a {w}×{h} image needs about {:.1} GiB of film ({} bytes per pixel); the budget is {:.1} GiB ({})",
             scene.at(o.width.span()),
             gib(film),
             film / (u64::from(w) * u64::from(h)),
-            gib(bytes)
+            gib(bytes),
+            budget_origin()
         )));
     }
     let mut planned = film;
@@ -190,11 +191,12 @@ pub fn plan(scene: &Scene, meshes: &[HalfEdgeMesh]) -> Result<(Vec<Plan>, Budget
                 planned.saturating_add(uniform_render_estimate_bytes(mesh.num_faces(), levels));
             if planned > bytes {
                 return Err(CliError::bad_input(anyhow!(
-                    "{}: rendering {} triangles uniformly subdivided to level {levels} needs about {:.1} GiB; the budget is {:.1} GiB (a quarter of this machine's memory)",
+                    "{}: rendering {} triangles uniformly subdivided to level {levels} needs about {:.1} GiB with the film (about {UNIFORM_RENDER_BYTES_PER_TRIANGLE} bytes per output triangle); the budget is {:.1} GiB ({})",
                     scene.at(scene.config.subdivision.levels.span()),
                     mesh.num_faces(),
                     gib(planned),
-                    gib(bytes)
+                    gib(bytes),
+                    budget_origin()
                 )));
             }
         }
@@ -435,11 +437,12 @@ impl Refining {
         match st.stop {
             StopReason::Converged => {}
             StopReason::MaxTriangles if self.by_budget => eprintln!(
-                "warning: {}: object {}: refinement stopped at {} leaves by the memory budget ({:.1} GiB: a quarter of this machine's memory, or SUBTRACE_MEMORY_BUDGET_MIB; at about {ADAPTIVE_RENDER_BYTES_PER_TRIANGLE} bytes per triangle); the image is coarser than subdivision.criterion asks",
+                "warning: {}: object {}: refinement stopped at {} leaves by the memory budget ({:.1} GiB, {}; at about {ADAPTIVE_RENDER_BYTES_PER_TRIANGLE} bytes per triangle); the image is coarser than subdivision.criterion asks",
                 scene.path.display(),
                 self.index + 1,
                 st.leaves,
-                gib(budget.bytes)
+                gib(budget.bytes),
+                budget_origin()
             ),
             stop => eprintln!(
                 "warning: {}: object {}: refinement stopped by {stop:?} (see subdivision.max_level / max_triangles)",

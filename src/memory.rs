@@ -39,11 +39,16 @@ pub fn uniform_estimate_bytes(faces: usize, levels: u32) -> u64 {
 }
 
 /// The peak memory of a whole uniform *render* per output triangle: subdivision, the
-/// tessellation, the render mesh and the BVH build, with headroom: 500 bytes. Measured on
-/// `data/scenes/bunny.toml` in uniform mode at level 5 (3.76 M triangles): peak heap 456
-/// bytes per triangle (1637 MiB, `cargo xtask render-suite`), peak RSS 387 (1455 MB,
-/// `subtrace render`, release); the BVH build is most of it.
-pub const UNIFORM_RENDER_BYTES_PER_TRIANGLE: u64 = 500;
+/// tessellation, the render mesh and the BVH build (the film is counted on its own), with
+/// headroom: 280 bytes. Measured on the full render suite at 1920×1080 (`cargo xtask
+/// render-suite --suite full`, peak heap less the 103 MiB of film): 185 bytes for
+/// `default.toml` at level 5 (3.76 M triangles), 205 for `mech.toml` at level 5 (10.4 M),
+/// 191 for `cube-blob.toml` at level 9, 196 for the butterfly `knot.toml` at level 5, 195
+/// for `field.toml` at level 3 (6.57 M); and in peak resident set (`subtrace render`,
+/// release, budget raised): 184 for `field.toml` at level 4 (26.3 M triangles, 4936 MB
+/// with the film), 173 for `fandisk.toml` at level 6 (53.0 M, 9177 MB). (Before the BVH
+/// was built in groups it was 456, and this was 500.)
+pub const UNIFORM_RENDER_BYTES_PER_TRIANGLE: u64 = 280;
 
 /// Estimated peak bytes of rendering `faces` triangles uniformly subdivided to `levels`.
 pub fn uniform_render_estimate_bytes(faces: usize, levels: u32) -> u64 {
@@ -72,6 +77,20 @@ pub const ADAPTIVE_RENDER_BYTES_PER_LEAF: u64 = ADAPTIVE_RENDER_BYTES_PER_TRIANG
 /// The most leaves adaptive refinement may make within `bytes`.
 pub fn adaptive_leaves_within(bytes: u64) -> usize {
     usize::try_from(bytes / ADAPTIVE_RENDER_BYTES_PER_LEAF).unwrap_or(usize::MAX)
+}
+
+/// Where the budget comes from, for messages: "set by SUBTRACE_MEMORY_BUDGET_MIB" or "a
+/// quarter of this machine's memory".
+pub fn budget_origin() -> &'static str {
+    let set = std::env::var(BUDGET_VARIABLE)
+        .ok()
+        .and_then(|v| v.trim().parse::<u64>().ok())
+        .is_some_and(|m| m > 0);
+    if set {
+        "set by SUBTRACE_MEMORY_BUDGET_MIB"
+    } else {
+        "a quarter of this machine's memory; SUBTRACE_MEMORY_BUDGET_MIB sets another"
+    }
 }
 
 /// `bytes` in GiB, for messages.

@@ -10,7 +10,7 @@ use subtrace_mesh::{BuildOptions, io};
 use subtrace_subdiv::{Creases, Scheme, refine_uniform};
 
 use crate::exit::CliError;
-use crate::memory::{default_budget_bytes, uniform_estimate_bytes};
+use crate::memory::{budget_origin, default_budget_bytes, uniform_estimate_bytes};
 use crate::mesh_input::load_mesh;
 use crate::output::{check_output, write_atomically};
 
@@ -94,13 +94,14 @@ pub fn run(args: &SubdivideArgs) -> Result<(), CliError> {
     if estimate > budget || out_faces * 3 >= u128::from(u32::MAX) {
         return Err(CliError::bad_input(anyhow!(
             "--levels {}: {} triangles to level {} would make {} triangles and need about {:.1} GiB; \
-             the budget is {:.1} GiB (a quarter of this machine's memory) and 32-bit indices allow {}",
+             the budget is {:.1} GiB ({}) and 32-bit indices allow {}",
             args.levels,
             faces,
             args.levels,
             out_faces,
             estimate as f64 / f64::from(1u32 << 30),
             budget as f64 / f64::from(1u32 << 30),
+            budget_origin(),
             u32::MAX / 3
         )));
     }

@@ -346,7 +346,7 @@ mod tests {
 
     #[test]
     fn the_budget_caps_the_uniform_level_and_says_so() {
-        // 1000 triangles at level 5: 1000 · 1024 · 500 B ≈ 488 MiB; level 4 ≈ 122 MiB.
+        // 1000 triangles at level 5: 1000 · 1024 · 280 B ≈ 273 MiB; level 4 ≈ 68 MiB.
         let (l, why) = uniform_level(&stats(1000, 5), 200 << 20, None);
         assert_eq!(l, Some(4));
         assert!(why.contains("fits the 200 MiB budget"), "{why}");
