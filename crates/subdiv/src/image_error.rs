@@ -16,9 +16,9 @@
 use glam::DVec3;
 
 use crate::bounds::ring_detail;
-use crate::fan::{FanEdge, FanVertex, Patch, PatchEdge};
+use crate::fan::{FanEdge, FanVertex, Patch};
 use crate::hierarchy::{Hierarchy, NONE, Tri};
-use crate::limit::edge_point_limit;
+use crate::limit::NextLevel;
 use crate::neighbourhood::{EdgeValues, RingValues};
 use crate::scheme::Scheme;
 use crate::scheme::VertexNeighbourhood;
@@ -332,10 +332,8 @@ pub(crate) fn midpoint_normal_error(
         return None;
     }
     let mut worst: f64 = 0.0;
-    for j in 0..3 {
-        let Patch { fans, masks, .. } = patch;
-        let pos = stencil::edge_point(Scheme::Loop, &PatchEdge::new(h, tri, fans, j), masks);
-        let (pe, ne) = edge_point_limit(h, tri, fans, j, pos, scratch);
+    let next = NextLevel::of(h, tri, &patch.fans, [true; 3], scratch);
+    for (pe, ne) in next.limits.into_iter().flatten() {
         let d = sight(pe);
         let dn = nf.dot(d);
         // Where the line of sight through the limit point meets the flat plane (edge-on, the

@@ -29,7 +29,8 @@ pub fn vertex_limit(h: &Hierarchy, fan: &Fan, scratch: &mut Vec<DVec3>) -> (DVec
 /// `m_pos`), from its virtual level-`k + 1` ring `[b', bc, ca, a', ad, bd]` (or
 /// `[b', bc, ca, a']` on the boundary), computed from the level-`k` corner fans `fans`
 /// of `tri`, never from neighbours that may not exist yet (`docs/algorithm.md`, "The
-/// existence rule", consequence 3).
+/// existence rule", consequence 3). For all three edges at once, [`NextLevel::of`] does the
+/// work once.
 ///
 /// # Panics
 ///
@@ -45,44 +46,9 @@ pub fn edge_point_limit(
     if h.scheme == Scheme::Butterfly {
         return (m_pos, DVec3::ZERO);
     }
-    let (ring, len) = virtual_ring(h, tri, fans, j, scratch);
-    let boundary = tri.is_boundary(j);
-    let creases: &[usize] = if tri.is_crease(j) { &[0, 3] } else { &[] };
-    let n = RingValues {
-        centre: m_pos,
-        ring: &ring[..len],
-        description: VertexNeighbourhood::classify(
-            len,
-            boundary,
-            creases,
-            h.sharp_boundary_corners,
-        ),
-    };
-    stencil::loop_limit(&n, scratch)
-}
-
-/// The unit limit normals on the two sides of the edge point of edge `j` of `tri` (at
-/// `m_pos`) when that edge lies on a tagged crease inside the mesh (Loop): `[tri's side, the
-/// other side]`, from the same virtual ring as [`edge_point_limit`]. `None` for any other
-/// edge, and for the butterfly.
-///
-/// # Panics
-///
-/// If the fans are not those of `tri`'s corners (a bug).
-pub fn edge_point_sides(
-    h: &Hierarchy,
-    tri: &Tri,
-    fans: &[Fan; 3],
-    j: usize,
-    m_pos: DVec3,
-    scratch: &mut Vec<DVec3>,
-) -> Option<[DVec3; 2]> {
-    if h.scheme == Scheme::Butterfly || !tri.is_crease(j) || tri.is_boundary(j) {
-        return None;
-    }
-    let (ring, len) = virtual_ring(h, tri, fans, j, scratch);
-    stencil::loop_sector_normals(m_pos, &ring[..len], false, &[0, 3], scratch);
-    Some([scratch[0], scratch[1]])
+    let mut need = [false; 3];
+    need[j] = true;
+    NextLevel::of(h, tri, fans, need, scratch).limits[j].expect("edge j was needed")
 }
 
 /// The unit limit normal of each side of a base-mesh vertex whose crease edges part its fan
@@ -110,33 +76,97 @@ pub fn vertex_sides(h: &Hierarchy, fan: &Fan, scratch: &mut Vec<DVec3>) -> Sides
         .collect()
 }
 
-/// The virtual level-`k + 1` ring of the edge point of edge `j` of `tri` and its length
-/// (6 inside, 4 on the boundary).
-fn virtual_ring(
-    h: &Hierarchy,
-    tri: &Tri,
-    fans: &[Fan; 3],
-    j: usize,
-    scratch: &mut Vec<DVec3>,
-) -> ([DVec3; 6], usize) {
-    let (fa, fb) = (&fans[j], &fans[(j + 1) % 3]);
-    let (a, b, c) = (tri.v[j], tri.v[(j + 1) % 3], tri.v[(j + 2) % 3]);
-    let ja = fa.position_of(b).expect("b in a's ring");
-    let jb = fb.position_of(a).expect("a in b's ring");
-    let (na, nbn) = (fa.ring.len(), fb.ring.len());
-    let a1 = stencil::vertex_point(Scheme::Loop, &FanVertex { h, fan: fa }, scratch);
-    let b1 = stencil::vertex_point(Scheme::Loop, &FanVertex { h, fan: fb }, scratch);
-    let edge = |fan: &Fan, j: usize| stencil::loop_edge_point(&FanEdge { h, fan, j });
-    let bc = edge(fb, fb.position_of(c).expect("c in b's ring"));
-    let ca = edge(fa, fa.position_of(c).expect("c in a's ring"));
-    let mut ring = [b1, bc, ca, a1, DVec3::ZERO, DVec3::ZERO];
-    if tri.is_boundary(j) {
-        return (ring, 4);
+/// Loop's level-`k + 1` points of leaf `tri` from its corner fans `fans`: the vertex points
+/// of its corners, the edge points of its edges, and for each edge `need`ed the limit
+/// position and normal of its edge point, from the edge point's virtual ring `[b', bc, ca,
+/// a', ad, bd]` (`[b', bc, ca, a']` on the boundary), and on a tagged crease inside the
+/// mesh the normals of its two sides (`stencil::loop_sector_normals`). Each vertex point
+/// and edge point is made once, and is the same value, bit for bit, whichever fan makes it
+/// ([`crate::stencil::vertex_point`], [`crate::stencil::edge_point`]): an edge point's sums
+/// `a + b` and `c + d` do not depend on the order of their terms.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct NextLevel {
+    /// The vertex points of corners 0, 1, 2.
+    pub corners: [DVec3; 3],
+    /// The edge points of edges 0, 1, 2 (edge `j` from corner `j` to `j + 1`).
+    pub edges: [DVec3; 3],
+    /// Per needed edge, its edge point's limit position and unit normal.
+    pub limits: [Option<(DVec3, DVec3)>; 3],
+    /// Per needed edge on a tagged crease inside the mesh, its sides' normals: `[tri's side,
+    /// the other side]`.
+    pub sides: [Option<[DVec3; 2]>; 3],
+}
+
+impl NextLevel {
+    /// The level-`k + 1` points of `tri` (Loop) and the limits of the edges in `need`.
+    ///
+    /// # Panics
+    ///
+    /// If the fans are not those of `tri`'s corners (a bug).
+    pub fn of(
+        h: &Hierarchy,
+        tri: &Tri,
+        fans: &[Fan; 3],
+        need: [bool; 3],
+        scratch: &mut Vec<DVec3>,
+    ) -> Self {
+        let mut out = NextLevel::default();
+        for (i, fan) in fans.iter().enumerate() {
+            out.corners[i] = stencil::vertex_point(Scheme::Loop, &FanVertex { h, fan }, scratch);
+        }
+        let ring_pos = |j: usize| {
+            let (fa, b) = (&fans[j], tri.v[(j + 1) % 3]);
+            fa.position_of(b).expect("b in a's ring")
+        };
+        out.edges = std::array::from_fn(|j| {
+            stencil::loop_edge_point(&FanEdge {
+                h,
+                fan: &fans[j],
+                j: ring_pos(j),
+            })
+        });
+        for j in (0..3).filter(|&j| need[j]) {
+            let (fa, fb) = (&fans[j], &fans[(j + 1) % 3]);
+            let (ja, jb) = (
+                ring_pos(j),
+                fb.position_of(tri.v[j]).expect("a in b's ring"),
+            );
+            let edge = |fan: &Fan, j: usize| stencil::loop_edge_point(&FanEdge { h, fan, j });
+            let mut ring = [
+                out.corners[(j + 1) % 3],
+                out.edges[(j + 1) % 3],
+                out.edges[(j + 2) % 3],
+                out.corners[j],
+                DVec3::ZERO,
+                DVec3::ZERO,
+            ];
+            let boundary = tri.is_boundary(j);
+            let len = if boundary {
+                4
+            } else {
+                ring[4] = edge(fa, (ja + fa.ring.len() - 1) % fa.ring.len());
+                ring[5] = edge(fb, (jb + 1) % fb.ring.len());
+                6
+            };
+            let creases: &[usize] = if tri.is_crease(j) { &[0, 3] } else { &[] };
+            let n = RingValues {
+                centre: out.edges[j],
+                ring: &ring[..len],
+                description: VertexNeighbourhood::classify(
+                    len,
+                    boundary,
+                    creases,
+                    h.sharp_boundary_corners,
+                ),
+            };
+            out.limits[j] = Some(stencil::loop_limit(&n, scratch));
+            if tri.is_crease(j) && !boundary {
+                stencil::loop_sector_normals(out.edges[j], &ring[..len], false, &[0, 3], scratch);
+                out.sides[j] = Some([scratch[0], scratch[1]]);
+            }
+        }
+        out
     }
-    // d: across the edge, before b in a's ring (and after a in b's).
-    ring[4] = edge(fa, (ja + na - 1) % na);
-    ring[5] = edge(fb, (jb + 1) % nbn);
-    (ring, 6)
 }
 
 /// Loop limit values (positions or any attribute) of every vertex of `level`.

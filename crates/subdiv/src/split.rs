@@ -7,7 +7,8 @@ use glam::DVec3;
 
 use crate::fan::{FanVertex, Patch, PatchEdge};
 use crate::hierarchy::{Hierarchy, LevelVertex, NONE, Tri, Vertex};
-use crate::limit::{edge_point_limit, edge_point_sides};
+use crate::limit::NextLevel;
+use crate::scheme::Scheme;
 use crate::stencil;
 
 /// The hierarchy as it grows: the leaves made since the predicate last saw them, the leaf
@@ -70,8 +71,18 @@ impl Splitter {
         debug_assert!(
             self.patch.fans[0].center == tri.v[0] && self.patch.fans[2].center == tri.v[2]
         );
-        let up = std::array::from_fn(|i| self.corner(h, &tri, i));
-        let mid = std::array::from_fn(|j| self.edge(h, t, &tri, j));
+        let shared: [Option<u32>; 3] = std::array::from_fn(|j| h.shared_midpoint(t, j));
+        // Loop: every new point of the split, and the limits of the new edge points, made
+        // once from the fans.
+        let next = (h.scheme == Scheme::Loop).then(|| {
+            let need = shared.map(|m| m.is_none());
+            NextLevel::of(h, &tri, &self.patch.fans, need, &mut self.scratch)
+        });
+        let up = std::array::from_fn(|i| self.corner(h, &tri, i, next.as_ref()));
+        let mid = std::array::from_fn(|j| match shared[j] {
+            Some(m) => m,
+            None => self.edge(h, &tri, j, next.as_ref()),
+        });
         let first = h.tris.len() as u32;
         let child = |v: [u32; 3]| Tri {
             v,
@@ -96,15 +107,20 @@ impl Splitter {
         h.link_children(t);
     }
 
-    /// The level vertex one level finer of corner `i` of `tri`: its vertex point, made now
-    /// unless a neighbour's split made it.
-    fn corner(&mut self, h: &mut Hierarchy, tri: &Tri, i: usize) -> u32 {
+    /// The level vertex one level finer of corner `i` of `tri`: its vertex point (from
+    /// `next` for Loop), made now unless a neighbour's split made it.
+    fn corner(&mut self, h: &mut Hierarchy, tri: &Tri, i: usize, next: Option<&NextLevel>) -> u32 {
         let lv = tri.v[i];
         if let Some(u) = h.up(lv) {
             return u;
         }
-        let fan = &self.patch.fans[i];
-        let pos = stencil::vertex_point(h.scheme, &FanVertex { h, fan }, &mut self.scratch);
+        let pos = match next {
+            Some(n) => n.corners[i],
+            None => {
+                let fan = &self.patch.fans[i];
+                stencil::vertex_point(h.scheme, &FanVertex { h, fan }, &mut self.scratch)
+            }
+        };
         let vertex = h.level_vertices[lv as usize].vertex;
         let id = h.level_vertices.len() as u32;
         h.level_vertices.push(LevelVertex {
@@ -116,23 +132,30 @@ impl Splitter {
         id
     }
 
-    /// The edge point of edge `j` of leaf `t`: shared with the split neighbour across it, or
-    /// new, with its limit position and normal.
-    fn edge(&mut self, h: &mut Hierarchy, t: u32, tri: &Tri, j: usize) -> u32 {
-        if let Some(m) = h.shared_midpoint(t, j) {
-            return m;
-        }
-        let Patch { fans, masks, .. } = &mut self.patch;
-        let pos = stencil::edge_point(h.scheme, &PatchEdge::new(h, tri, fans, j), masks);
-        let (limit, normal) = edge_point_limit(h, tri, fans, j, pos, &mut self.scratch);
+    /// The new edge point of edge `j` of leaf `tri` (no split neighbour made it), with its
+    /// limit position and normal (from `next` for Loop, with its sides' normals on a tagged
+    /// crease).
+    fn edge(&mut self, h: &mut Hierarchy, tri: &Tri, j: usize, next: Option<&NextLevel>) -> u32 {
         let vertex = h.vertices.len() as u32;
-        if let Some([here, there]) = edge_point_sides(h, tri, fans, j, pos, &mut self.scratch)
-            && let Some((n, _)) = tri.neighbour(j)
-        {
-            let other = h.tris[n as usize].base;
-            h.sides
-                .insert(vertex, vec![(tri.base, here), (other, there)]);
-        }
+        let (pos, limit, normal) = match next {
+            Some(n) => {
+                let (limit, normal) = n.limits[j].expect("the limits of every new edge point");
+                if let Some([here, there]) = n.sides[j]
+                    && let Some((other, _)) = tri.neighbour(j)
+                {
+                    let other = h.tris[other as usize].base;
+                    h.sides
+                        .insert(vertex, vec![(tri.base, here), (other, there)]);
+                }
+                (n.edges[j], limit, normal)
+            }
+            None => {
+                let Patch { fans, masks, .. } = &mut self.patch;
+                let pos = stencil::edge_point(h.scheme, &PatchEdge::new(h, tri, fans, j), masks);
+                // The butterfly interpolates; its normals come from the tessellation.
+                (pos, pos, DVec3::ZERO)
+            }
+        };
         h.vertices.push(Vertex {
             level: tri.level + 1,
             limit,
