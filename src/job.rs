@@ -244,6 +244,8 @@ fn subdivide(
                 deepest_level: 0,
                 uniform_triangles_at_deepest: n as u128,
                 hierarchy_bytes: 0,
+                predicate_seconds: 0.0,
+                split_seconds: 0.0,
             };
             return (tess, stats);
         }
@@ -265,6 +267,8 @@ fn subdivide(
                 deepest_level: levels as u8,
                 uniform_triangles_at_deepest: n as u128,
                 hierarchy_bytes: 0,
+                predicate_seconds: 0.0,
+                split_seconds: 0.0,
             };
             (tess, stats)
         }
@@ -457,6 +461,8 @@ impl Refining {
             triangles: tess.triangles.len(),
             deepest_level: st.deepest_level,
             hierarchy_bytes: st.bytes,
+            predicate_seconds: st.time_predicate.as_secs_f64(),
+            split_seconds: st.time_split.as_secs_f64(),
             stop: Some(format!("{:?}", st.stop)),
             iterations: st.iterations,
         };

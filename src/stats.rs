@@ -78,6 +78,12 @@ pub struct ObjectStats {
     pub uniform_triangles_at_deepest: u128,
     /// Bytes of the hierarchy (adaptive).
     pub hierarchy_bytes: usize,
+    /// Seconds of refinement spent evaluating the predicate `P` (adaptive; within the
+    /// render's `refine` time, with the visibility trace's setup counted apart).
+    pub predicate_seconds: f64,
+    /// Seconds of refinement spent splitting (adaptive: `Q` and the closure, with the new
+    /// vertices' limits).
+    pub split_seconds: f64,
 }
 
 /// What visibility culling did in an adaptive render (`docs/algorithm.md`, "Visibility").

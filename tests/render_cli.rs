@@ -295,6 +295,17 @@ fn culling_what_lies_behind_the_first_surface_changes_no_pixel() {
     assert!(culled == full, "the images differ");
     assert_eq!(with["visibility"]["traced"], true, "{}", with["visibility"]);
     assert!(without["visibility"].is_null());
+    // The refine time's two parts, within it.
+    let part = |s: &serde_json::Value, k: &str| s["objects"][0][k].as_f64().unwrap();
+    let (p, q) = (
+        part(&with, "predicate_seconds"),
+        part(&with, "split_seconds"),
+    );
+    let refine = with["times"]["refine"].as_f64().unwrap();
+    assert!(
+        p > 0.0 && q > 0.0 && p + q <= refine,
+        "{p} + {q} of {refine}"
+    );
     let triangles = |s: &serde_json::Value| s["triangles"].as_u64().unwrap();
     assert!(
         triangles(&with) * 10 < triangles(&without) * 9,

@@ -322,6 +322,8 @@ mod tests {
                 deepest_level: deepest,
                 uniform_triangles_at_deepest: 0,
                 hierarchy_bytes: 0,
+                predicate_seconds: 0.0,
+                split_seconds: 0.0,
             }],
             triangles: 0,
             deepest_level: deepest,
