@@ -159,7 +159,7 @@ impl AdaptiveRefiner {
             }
         }
         let h = &hierarchy;
-        let limits: Vec<(DVec3, DVec3, Sides)> = corner_of
+        let limits: Vec<(DVec3, DVec3, Option<Sides>)> = corner_of
             .par_iter()
             .enumerate()
             .map_init(
@@ -167,7 +167,7 @@ impl AdaptiveRefiner {
                 |(fan, scratch), (v, &(t, c))| {
                     if t == NONE || !fan.gather(h, t, c as usize) {
                         let p = h.pos(v as u32);
-                        return (p, DVec3::ZERO, Vec::new());
+                        return (p, DVec3::ZERO, None);
                     }
                     let (limit, normal) = vertex_limit(h, fan, scratch);
                     // Level-0 triangles are the base triangles.
@@ -178,7 +178,7 @@ impl AdaptiveRefiner {
         for (v, (limit, normal, sides)) in limits.into_iter().enumerate() {
             hierarchy.vertices[v].limit = limit;
             hierarchy.vertices[v].normal = normal;
-            if !sides.is_empty() {
+            if let Some(sides) = sides {
                 hierarchy.sides.insert(v as u32, sides);
             }
         }

@@ -189,9 +189,26 @@ pub enum HierarchyError {
     },
 }
 
-/// The sides of a vertex whose crease edges part its faces: per side, a base triangle on it
-/// and the side's unit limit normal (one entry per base triangle round a base vertex).
-pub type Sides = Vec<(u32, DVec3)>;
+/// The sides of a vertex whose crease edges part its faces into two or more sectors.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Sides {
+    /// Per base triangle round the vertex (or beside the base edge it lies on), the side it
+    /// is on: every triangle at the vertex descends from one of them.
+    pub(crate) of_base: Vec<(u32, u8)>,
+    /// Loop: each side's unit limit normal. Empty for the butterfly, whose tessellation
+    /// averages each side's faces instead.
+    pub(crate) normals: Vec<DVec3>,
+}
+
+impl Sides {
+    /// The side base triangle `base` lies on, if it is one of the vertex's.
+    pub fn side_of(&self, base: u32) -> Option<u8> {
+        self.of_base
+            .iter()
+            .find(|&&(b, _)| b == base)
+            .map(|&(_, s)| s)
+    }
+}
 
 /// The hierarchy of one mesh under one scheme.
 #[derive(Clone, Debug)]
@@ -332,16 +349,25 @@ impl Hierarchy {
         self.vertices.len()
     }
 
-    /// The unit limit normal of the side of vertex identity `v` that base triangle `base`
-    /// lies on, where `v`'s crease edges part its faces into two or more sides (Loop);
-    /// `None` where `v` has one tangent plane (its [`Vertex::normal`]) or `base` is on none of
-    /// its sides.
-    pub fn side_normal(&self, v: u32, base: u32) -> Option<DVec3> {
-        let sides = self.sides.get(&v)?;
-        sides.iter().find(|&&(b, _)| b == base).map(|&(_, n)| n)
+    /// The sides of vertex identity `v`, where its crease edges part its faces into two or
+    /// more (crease vertices and corners); `None` where it has one.
+    pub fn sides(&self, v: u32) -> Option<&Sides> {
+        self.sides.get(&v)
     }
 
-    /// Whether some vertex has more than one side (see [`Hierarchy::side_normal`]).
+    /// The unit limit normal of the side of vertex identity `v` that base triangle `base`
+    /// lies on, where `v` has two or more sides (Loop); `None` where `v` has one tangent
+    /// plane (its [`Vertex::normal`]), `base` is on none of its sides, or the scheme is the
+    /// butterfly (its tessellation averages each side's faces).
+    pub fn side_normal(&self, v: u32, base: u32) -> Option<DVec3> {
+        let sides = self.sides.get(&v)?;
+        sides
+            .normals
+            .get(usize::from(sides.side_of(base)?))
+            .copied()
+    }
+
+    /// Whether some vertex has more than one side (see [`Hierarchy::sides`]).
     pub fn has_sides(&self) -> bool {
         !self.sides.is_empty()
     }
@@ -360,7 +386,11 @@ impl Hierarchy {
             + self
                 .sides
                 .values()
-                .map(|s| s.capacity() * size_of::<(u32, DVec3)>() + 48)
+                .map(|s| {
+                    s.of_base.capacity() * size_of::<(u32, u8)>()
+                        + s.normals.capacity() * size_of::<DVec3>()
+                        + 64
+                })
                 .sum::<usize>()
     }
 

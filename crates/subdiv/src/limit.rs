@@ -51,29 +51,29 @@ pub fn edge_point_limit(
     NextLevel::of(h, tri, fans, need, scratch).limits[j].expect("edge j was needed")
 }
 
-/// The unit limit normal of each side of a base-mesh vertex whose crease edges part its fan
-/// `fan` into two or more sectors, paired with the fan's triangles: one `(triangle, normal)`
-/// per triangle of the fan (Loop; empty for one sector and for the butterfly).
-pub fn vertex_sides(h: &Hierarchy, fan: &Fan, scratch: &mut Vec<DVec3>) -> Sides {
-    if h.scheme == Scheme::Butterfly {
-        return Vec::new();
-    }
+/// The sides of a base-mesh vertex whose crease edges part its fan `fan` into two or more
+/// sectors: the side of each of the fan's triangles (level 0: base triangles) and, for Loop,
+/// each side's unit limit normal. `None` for one sector.
+pub fn vertex_sides(h: &Hierarchy, fan: &Fan, scratch: &mut Vec<DVec3>) -> Option<Sides> {
     let creases: Vec<usize> = (0..fan.ring.len()).filter(|&j| fan.crease[j]).collect();
-    let ring: Vec<DVec3> = fan.ring.iter().map(|&r| h.pos(r)).collect();
-    stencil::loop_sector_normals(h.pos(fan.center), &ring, fan.boundary, &creases, scratch);
-    if scratch.is_empty() {
-        return Vec::new();
+    if stencil::sector_count(fan.boundary, &creases) < 2 {
+        return None;
     }
-    let last = creases.len() - 1;
-    fan.tris
+    let normals = match h.scheme {
+        Scheme::Loop => {
+            let ring: Vec<DVec3> = fan.ring.iter().map(|&r| h.pos(r)).collect();
+            stencil::loop_sector_normals(h.pos(fan.center), &ring, fan.boundary, &creases, scratch);
+            scratch.clone()
+        }
+        Scheme::Butterfly => Vec::new(),
+    };
+    let of_base = fan
+        .tris
         .iter()
         .enumerate()
-        .map(|(j, &(t, _))| {
-            // Face j lies in the sector that starts at the last crease at or before j.
-            let s = creases.iter().rposition(|&c| c <= j).unwrap_or(last);
-            (t, scratch[s])
-        })
-        .collect()
+        .map(|(j, &(t, _))| (t, stencil::sector_of_face(&creases, j) as u8))
+        .collect();
+    Some(Sides { of_base, normals })
 }
 
 /// Loop's level-`k + 1` points of leaf `tri` from its corner fans `fans`: the vertex points

@@ -6,7 +6,7 @@
 use glam::DVec3;
 
 use crate::fan::{FanVertex, Patch, PatchEdge};
-use crate::hierarchy::{Hierarchy, LevelVertex, NONE, Tri, Vertex};
+use crate::hierarchy::{Hierarchy, LevelVertex, NONE, Sides, Tri, Vertex};
 use crate::limit::NextLevel;
 use crate::scheme::Scheme;
 use crate::stencil;
@@ -137,21 +137,34 @@ impl Splitter {
     /// crease).
     fn edge(&mut self, h: &mut Hierarchy, tri: &Tri, j: usize, next: Option<&NextLevel>) -> u32 {
         let vertex = h.vertices.len() as u32;
+        // On a tagged crease inside the mesh, the edge point has a side in each base
+        // triangle beside it.
+        let other_base = (tri.crease & (1 << j) != 0 && !tri.is_boundary(j))
+            .then(|| tri.neighbour(j))
+            .flatten()
+            .map(|(n, _)| h.tris[n as usize].base);
         let (pos, limit, normal) = match next {
             Some(n) => {
                 let (limit, normal) = n.limits[j].expect("the limits of every new edge point");
-                if let Some([here, there]) = n.sides[j]
-                    && let Some((other, _)) = tri.neighbour(j)
-                {
-                    let other = h.tris[other as usize].base;
-                    h.sides
-                        .insert(vertex, vec![(tri.base, here), (other, there)]);
+                if let (Some(other), Some([here, there])) = (other_base, n.sides[j]) {
+                    let sides = Sides {
+                        of_base: vec![(tri.base, 0), (other, 1)],
+                        normals: vec![here, there],
+                    };
+                    h.sides.insert(vertex, sides);
                 }
                 (n.edges[j], limit, normal)
             }
             None => {
                 let Patch { fans, masks, .. } = &mut self.patch;
                 let pos = stencil::edge_point(h.scheme, &PatchEdge::new(h, tri, fans, j), masks);
+                if let Some(other) = other_base {
+                    let sides = Sides {
+                        of_base: vec![(tri.base, 0), (other, 1)],
+                        normals: Vec::new(),
+                    };
+                    h.sides.insert(vertex, sides);
+                }
                 // The butterfly interpolates; its normals come from the tessellation.
                 (pos, pos, DVec3::ZERO)
             }

@@ -246,11 +246,7 @@ pub fn loop_sector_normals(
     out: &mut Vec<DVec3>,
 ) {
     out.clear();
-    let sectors = if boundary {
-        creases.len().saturating_sub(1)
-    } else {
-        creases.len()
-    };
+    let sectors = sector_count(boundary, creases);
     if sectors < 2 {
         return;
     }
@@ -293,6 +289,27 @@ pub fn loop_sector_normals(
                 .unwrap_or_else(|| fan.normalize_or_zero()),
         );
     }
+}
+
+/// The number of sectors the crease edges at ring positions `creases` (ascending, boundary
+/// edges included) part a vertex's faces into: one fewer than the creases on the boundary
+/// (the open ring does not wrap), as many inside; one for none or a single dart.
+pub fn sector_count(boundary: bool, creases: &[usize]) -> usize {
+    if boundary {
+        creases.len().saturating_sub(1).max(1)
+    } else {
+        creases.len().max(1)
+    }
+}
+
+/// The sector of face `j`, `(v, r_j, r_{j+1})`, among those of [`sector_count`]: sector `s`
+/// starts at crease `creases[s]`, and on an interior vertex the faces before the first
+/// crease belong to the last sector (it wraps round). 0 without creases.
+pub fn sector_of_face(creases: &[usize], j: usize) -> usize {
+    creases
+        .iter()
+        .rposition(|&c| c <= j)
+        .unwrap_or(creases.len().saturating_sub(1))
 }
 
 /// `(Σ cos(2πj/n) v_j) × (Σ sin(2πj/n) v_j)`, as [`loop_scheme::interior_tangents`] gives,

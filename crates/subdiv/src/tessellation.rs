@@ -68,12 +68,17 @@ impl Tessellation {
             .collect();
         let mut out = Tessellation::default();
         let mut index = vec![NONE; h.vertices.len()];
+        // The vertex identity of each output vertex, where some vertex has sides.
+        let mut identity = Vec::new();
         for chunk in &chunks {
             for &v in &chunk.named {
                 if index[v as usize] == NONE {
                     index[v as usize] = out.positions.len() as u32;
                     out.positions.push(h.vertices[v as usize].limit);
                     out.normals.push(h.vertices[v as usize].normal);
+                    if h.has_sides() {
+                        identity.push(v);
+                    }
                 }
             }
         }
@@ -82,9 +87,6 @@ impl Tessellation {
         out.levels.reserve_exact(total);
         out.base.reserve_exact(total);
         let mut leaves = Vec::with_capacity(total);
-        if h.has_sides() {
-            out.normal_indices = side_normal_indices(h, &chunks, &index, &mut out.normals);
-        }
         for chunk in chunks {
             leaves.extend(chunk.leaves);
             out.triangles
@@ -94,6 +96,9 @@ impl Tessellation {
         }
         if h.scheme == Scheme::Butterfly {
             out.normals = gouraud_normals_of(&out.positions, &out.triangles);
+        }
+        if h.has_sides() {
+            out.normal_indices = side_normal_indices(h, &mut out, &identity);
         }
         (out, leaves)
     }
@@ -133,35 +138,44 @@ impl Tessellation {
     }
 }
 
-/// [`Tessellation::normal_indices`] of the chunks' triangles (vertices numbered by
-/// `index`), appending each side normal they use to `normals` once.
-fn side_normal_indices(
-    h: &Hierarchy,
-    chunks: &[Chunk],
-    index: &[u32],
-    normals: &mut Vec<DVec3>,
-) -> Vec<[u32; 3]> {
-    let mut sided = vec![false; h.vertices.len()];
-    for &v in h.sides.keys() {
-        sided[v as usize] = true;
+/// [`Tessellation::normal_indices`] of `t`'s triangles (`identity`: the vertex identity of
+/// each of its vertices; `t.base` the base triangle of each triangle), appending each side
+/// normal they use to `t.normals` once: Loop's limit normal of the side
+/// ([`Hierarchy::side_normal`]), or for the butterfly the area-weighted normal of the side's
+/// triangles at the vertex (Gouraud's, one side at a time).
+fn side_normal_indices(h: &Hierarchy, t: &mut Tessellation, identity: &[u32]) -> Vec<[u32; 3]> {
+    let mut slot: FxHashMap<(u32, u8), u32> = FxHashMap::default();
+    let first = t.normals.len();
+    let mut out = Vec::with_capacity(t.triangles.len());
+    for (k, tri) in t.triangles.iter().enumerate() {
+        let face = {
+            let [a, b, c] = tri.map(|v| t.positions[v as usize]);
+            (b - a).cross(c - a)
+        };
+        out.push(tri.map(|v| {
+            let id = identity[v as usize];
+            let Some(sides) = h.sides(id) else {
+                return v;
+            };
+            let Some(side) = sides.side_of(t.base[k]) else {
+                return v;
+            };
+            let i = *slot.entry((id, side)).or_insert_with(|| {
+                t.normals.push(match h.scheme {
+                    Scheme::Loop => sides.normals[usize::from(side)],
+                    Scheme::Butterfly => DVec3::ZERO,
+                });
+                (t.normals.len() - 1) as u32
+            });
+            if h.scheme == Scheme::Butterfly {
+                t.normals[i as usize] += face;
+            }
+            i
+        }));
     }
-    let mut slot: FxHashMap<(u32, u32), u32> = FxHashMap::default();
-    let mut out = Vec::with_capacity(chunks.iter().map(|c| c.triangles.len()).sum());
-    for chunk in chunks {
-        for (tri, &leaf) in chunk.triangles.iter().zip(&chunk.leaves) {
-            let base = h.tris[leaf as usize].base;
-            out.push(tri.map(|v| {
-                if sided[v as usize]
-                    && let Some(n) = h.side_normal(v, base)
-                {
-                    *slot.entry((v, base)).or_insert_with(|| {
-                        normals.push(n);
-                        (normals.len() - 1) as u32
-                    })
-                } else {
-                    index[v as usize]
-                }
-            }));
+    if h.scheme == Scheme::Butterfly {
+        for n in &mut t.normals[first..] {
+            *n = n.normalize_or_zero();
         }
     }
     out

@@ -133,10 +133,7 @@ impl UniformSubdivision {
         let fine = &self.finest().mesh;
         let levels = self.levels.len() - 1;
         let mut normals = self.normals();
-        let normal_indices = match self.scheme {
-            Scheme::Loop => side_normal_indices(self.finest(), &mut normals),
-            Scheme::Butterfly => Vec::new(),
-        };
+        let normal_indices = side_normal_indices(self.finest(), self.scheme, &mut normals);
         Tessellation {
             positions: self.limit_positions(),
             normals,
@@ -151,10 +148,11 @@ impl UniformSubdivision {
 }
 
 /// [`Tessellation::normal_indices`] of `level`'s faces: at every vertex whose crease edges
-/// part its faces into two or more sides, each face's corner names its side's Loop limit
-/// normal, appended to `normals` (one per vertex on entry). Empty when no vertex has two
-/// sides.
-fn side_normal_indices(level: &Level, normals: &mut Vec<DVec3>) -> Vec<[u32; 3]> {
+/// part its faces into two or more sides, each face's corner names its side's normal,
+/// appended to `normals` (one per vertex on entry): Loop's limit normal of the side, or for
+/// the butterfly the area-weighted normal of the side's faces at the vertex. Empty when no
+/// vertex has two sides.
+fn side_normal_indices(level: &Level, scheme: Scheme, normals: &mut Vec<DVec3>) -> Vec<[u32; 3]> {
     let mesh = &level.mesh;
     let mut candidate = vec![false; mesh.num_vertices()];
     for e in level.creases.edges() {
@@ -168,23 +166,44 @@ fn side_normal_indices(level: &Level, normals: &mut Vec<DVec3>) -> Vec<[u32; 3]>
     let mut out: Vec<[u32; 3]> = Vec::new();
     for v in mesh.vertices().filter(|v| candidate[v.idx()]) {
         star.gather(mesh, &level.creases, v);
-        ring.clear();
-        ring.extend(star.ring.iter().map(|r| positions[r.idx()]));
-        let centre = positions[v.idx()];
-        stencil::loop_sector_normals(centre, &ring, star.boundary, &star.creases, &mut sides);
-        if sides.is_empty() {
+        let count = stencil::sector_count(star.boundary, &star.creases);
+        if count < 2 {
             continue;
+        }
+        let centre = positions[v.idx()];
+        match scheme {
+            Scheme::Loop => {
+                ring.clear();
+                ring.extend(star.ring.iter().map(|r| positions[r.idx()]));
+                stencil::loop_sector_normals(
+                    centre,
+                    &ring,
+                    star.boundary,
+                    &star.creases,
+                    &mut sides,
+                );
+            }
+            Scheme::Butterfly => {
+                sides.clear();
+                sides.resize(count, DVec3::ZERO);
+                for (j, h) in mesh.outgoing_ccw(v).enumerate() {
+                    let [a, b, c] = mesh.face_vertices(mesh.face(h)).map(|u| positions[u.idx()]);
+                    sides[stencil::sector_of_face(&star.creases, j)] += (b - a).cross(c - a);
+                }
+                for n in &mut sides {
+                    *n = n.normalize_or_zero();
+                }
+            }
         }
         if out.is_empty() {
             out = mesh.triangles().collect();
         }
         let first = normals.len() as u32;
         normals.extend_from_slice(&sides);
-        let last = star.creases.len() - 1;
         for (j, h) in mesh.outgoing_ccw(v).enumerate() {
             // The face of the j-th outgoing half-edge is (v, r_j, r_{j+1}); v is its
             // corner h mod 3.
-            let s = star.creases.iter().rposition(|&c| c <= j).unwrap_or(last);
+            let s = stencil::sector_of_face(&star.creases, j);
             out[mesh.face(h).idx()][h.idx() % 3] = first + s as u32;
         }
     }

@@ -236,18 +236,23 @@ fn refined_everywhere_it_is_uniform_subdivision_pushed_to_the_limit() {
 #[test]
 fn refined_everywhere_with_creases_each_side_of_a_crease_has_uniforms_normal() {
     // The cube's edges (corners of three sides), fandisk's sharp edges (crease vertices and
-    // corners), and the mechanical part's.
-    for (name, angle) in [
+    // corners), and the mechanical part's; Loop's limit normals of the sides, and the
+    // butterfly's averages of each side's faces.
+    let cases = [
         ("cube", 30.0),
         ("fandisk", 40.0),
         ("mech-holes-shark", 40.0),
-    ] {
+    ];
+    for ((name, angle), scheme) in cases
+        .into_iter()
+        .flat_map(|c| [(c, Scheme::Loop), (c, Scheme::Butterfly)])
+    {
         let mesh = load(name);
         let creases = Creases::by_dihedral_angle(&mesh, angle);
         let levels = 2u8;
         let mut r = AdaptiveRefiner::new(
             &mesh,
-            Scheme::Loop,
+            scheme,
             &creases,
             AdaptiveOptions {
                 max_level: levels,
@@ -259,7 +264,7 @@ fn refined_everywhere_with_creases_each_side_of_a_crease_has_uniforms_normal() {
             epsilon: 0.0,
         });
         let tess = r.tessellate();
-        let u = refine_uniform(&mesh, Scheme::Loop, usize::from(levels), &creases).tessellation();
+        let u = refine_uniform(&mesh, scheme, usize::from(levels), &creases).tessellation();
         assert!(!tess.normal_indices.is_empty() && !u.normal_indices.is_empty());
         let h = r.hierarchy();
         let (mut sided, mut parted) = (0, 0);
@@ -272,7 +277,7 @@ fn refined_everywhere_with_creases_each_side_of_a_crease_has_uniforms_normal() {
                 assert_eq!(
                     tess.normal_indices[k][i] as usize == v,
                     u.normal_indices[f][i] as usize == uv,
-                    "{name}: leaf {t} corner {i} sided one way only"
+                    "{name} {scheme:?}: leaf {t} corner {i} sided one way only"
                 );
                 if tess.normal_indices[k][i] as usize == v || stand_in {
                     // One side, or a corner's wide side, which keeps the corner's normal:
@@ -284,7 +289,7 @@ fn refined_everywhere_with_creases_each_side_of_a_crease_has_uniforms_normal() {
                 sided += 1;
                 assert!(
                     (got[i] - want[i]).length() <= 1e-9,
-                    "{name}: leaf {t} corner {i}: {} vs {}",
+                    "{name} {scheme:?}: leaf {t} corner {i}: {} vs {}",
                     got[i],
                     want[i]
                 );
@@ -295,7 +300,7 @@ fn refined_everywhere_with_creases_each_side_of_a_crease_has_uniforms_normal() {
         }
         assert!(
             parted > 0 && sided >= parted,
-            "{name}: {sided} sided, {parted} parted"
+            "{name} {scheme:?}: {sided} sided, {parted} parted"
         );
     }
 }
