@@ -17,8 +17,9 @@ pub struct TracedWorld {
     /// The world.
     pub world: World,
     pub(crate) bvh: Bvh,
-    /// For every triangle of the BVH: (mesh, triangle within the mesh).
-    owner: Vec<(u32, u32)>,
+    /// The BVH index of each mesh's first triangle (the meshes' triangles are numbered one
+    /// mesh after the other).
+    firsts: Vec<u32>,
     /// Every mesh's positions in the local frame.
     local: Vec<Vec<Vec3>>,
     /// The local frame: `local = (world − centre) / scale`.
@@ -81,26 +82,39 @@ impl TracedWorld {
                     .collect()
             })
             .collect();
-        let mut positions = Vec::new();
-        let mut triangles = Vec::new();
-        let mut owner = Vec::new();
-        for (m, mesh) in world.meshes.iter().enumerate() {
-            let base = positions.len() as u32;
-            positions.extend_from_slice(&local[m]);
-            for (i, t) in mesh.triangles.iter().enumerate() {
-                triangles.push(t.map(|k| k + base));
-                owner.push((m as u32, i as u32));
-            }
+        let mut firsts = Vec::with_capacity(world.meshes.len());
+        let mut count = 0u32;
+        for mesh in &world.meshes {
+            firsts.push(count);
+            count += mesh.triangles.len() as u32;
         }
-        let bvh = Bvh::new(&positions, &triangles);
+        let bvh = if let [mesh] = world.meshes.as_slice() {
+            // One mesh: its own arrays, without a copy.
+            Bvh::new(&local[0], &mesh.triangles)
+        } else {
+            let mut positions = Vec::new();
+            let mut triangles = Vec::with_capacity(count as usize);
+            for (m, mesh) in world.meshes.iter().enumerate() {
+                let base = positions.len() as u32;
+                positions.extend_from_slice(&local[m]);
+                triangles.extend(mesh.triangles.iter().map(|t| t.map(|k| k + base)));
+            }
+            Bvh::new(&positions, &triangles)
+        };
         Self {
             world,
             bvh,
-            owner,
+            firsts,
             local,
             centre,
             scale,
         }
+    }
+
+    /// The mesh and the triangle within it of BVH triangle `t`.
+    fn owner(&self, t: u32) -> (u32, u32) {
+        let m = self.firsts.partition_point(|&f| f <= t) - 1;
+        (m as u32, t - self.firsts[m])
     }
 
     /// A world point in the local frame.
@@ -111,7 +125,7 @@ impl TracedWorld {
     /// The closest hit of `origin + t·dir`, `t` in `(t_min, t_max)`, all in the local frame.
     pub fn intersect(&self, origin: Vec3, dir: Vec3, t_min: f32, t_max: f32) -> Option<SurfaceHit> {
         let hit = self.bvh.closest_hit(origin, dir, t_min, t_max)?;
-        let (m, i) = self.owner[hit.triangle as usize];
+        let (m, i) = self.owner(hit.triangle);
         let mesh = &self.world.meshes[m as usize];
         let tri = mesh.triangles[i as usize];
         let [a, b, c] = tri.map(|k| self.local[m as usize][k as usize]);
