@@ -192,6 +192,13 @@ impl VertexNeighbours<DVec3> for FanVertex<'_> {
     fn is_smooth_interior(&self) -> bool {
         !self.fan.boundary && self.fan.crease_count() < 2
     }
+    fn dart(&self) -> Option<usize> {
+        let mut creases = self.fan.crease.iter().enumerate().filter(|(_, c)| **c);
+        match (self.fan.boundary, creases.next(), creases.next()) {
+            (false, Some((j, _)), None) => Some(j),
+            _ => None,
+        }
+    }
     fn centre(&self) -> DVec3 {
         self.h.pos(self.fan.center)
     }

@@ -18,6 +18,11 @@ pub trait VertexNeighbours<A: Attribute> {
         let d = self.description();
         !d.boundary && d.kind == crate::scheme::VertexKind::Smooth
     }
+    /// The ring position of the vertex's one crease edge, if it is a *dart* (an interior
+    /// vertex with exactly one crease edge: the smooth rules, but not the smooth limit).
+    fn dart(&self) -> Option<usize> {
+        None
+    }
     /// The vertex's own value.
     fn centre(&self) -> A;
     /// The ring's values counter-clockwise with the face winding; on the boundary from one

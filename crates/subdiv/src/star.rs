@@ -109,6 +109,12 @@ impl<A: Attribute> VertexNeighbours<A> for StarVertex<'_, A> {
     fn description(&self) -> VertexNeighbourhood {
         self.star.neighbourhood()
     }
+    fn dart(&self) -> Option<usize> {
+        match self.star.creases.as_slice() {
+            [j] if !self.star.boundary => Some(*j),
+            _ => None,
+        }
+    }
     fn centre(&self) -> A {
         self.values[self.v.idx()]
     }

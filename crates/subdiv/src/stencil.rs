@@ -161,7 +161,19 @@ pub fn loop_limit_position<A: Attribute>(n: &impl VertexNeighbours<A>, scratch: 
     if scratch.is_empty() {
         return n.centre();
     }
-    loop_scheme::limit_position(&described(n, scratch.len())).apply(n.centre(), scratch)
+    limit_position_mask(n, scratch.len()).apply(n.centre(), scratch)
+}
+
+/// The limit position mask of `n`, whose ring has `ring_len` values: a dart's own, or the
+/// one its description gives.
+fn limit_position_mask<A: Attribute>(
+    n: &impl VertexNeighbours<A>,
+    ring_len: usize,
+) -> crate::scheme::VertexMask {
+    match n.dart() {
+        Some(at) => loop_scheme::dart_limit_position(ring_len, at),
+        None => loop_scheme::limit_position(&described(n, ring_len)),
+    }
 }
 
 /// Loop's unit limit normal of the vertex `n`; `scratch` holds its ring. See
@@ -169,7 +181,20 @@ pub fn loop_limit_position<A: Attribute>(n: &impl VertexNeighbours<A>, scratch: 
 pub fn loop_limit_normal(n: &impl VertexNeighbours<DVec3>, scratch: &mut Vec<DVec3>) -> DVec3 {
     scratch.clear();
     scratch.extend(n.ring());
-    loop_limit_normal_of_ring(n.centre(), scratch, &described(n, scratch.len()))
+    limit_normal(n, n.centre(), scratch)
+}
+
+/// The unit limit normal of `n`, whose ring values `ring` holds: a dart's own tangents, or
+/// [`loop_limit_normal_of_ring`].
+fn limit_normal(n: &impl VertexNeighbours<DVec3>, centre: DVec3, ring: &[DVec3]) -> DVec3 {
+    let nb = described(n, ring.len());
+    if let Some(at) = n.dart() {
+        let t = loop_scheme::dart_tangents(ring.len(), at);
+        if let Some(normal) = apply_tangents(&t, centre, ring).try_normalize() {
+            return normal;
+        }
+    }
+    loop_limit_normal_of_ring(centre, ring, &nb)
 }
 
 /// Loop's limit position and unit limit normal of the vertex `n`, its ring gathered once
@@ -178,13 +203,12 @@ pub fn loop_limit(n: &impl VertexNeighbours<DVec3>, scratch: &mut Vec<DVec3>) ->
     scratch.clear();
     scratch.extend(n.ring());
     let centre = n.centre();
-    let nb = described(n, scratch.len());
     let position = if scratch.is_empty() {
         centre
     } else {
-        loop_scheme::limit_position(&nb).apply(centre, scratch)
+        limit_position_mask(n, scratch.len()).apply(centre, scratch)
     };
-    (position, loop_limit_normal_of_ring(centre, scratch, &nb))
+    (position, limit_normal(n, centre, scratch))
 }
 
 fn apply_tangents(t: &TangentMasks, center: DVec3, ring: &[DVec3]) -> DVec3 {

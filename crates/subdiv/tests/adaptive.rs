@@ -267,12 +267,20 @@ fn refined_everywhere_with_creases_each_side_of_a_crease_has_uniforms_normal() {
         let u = refine_uniform(&mesh, scheme, usize::from(levels), &creases).tessellation();
         assert!(!tess.normal_indices.is_empty() && !u.normal_indices.is_empty());
         let h = r.hierarchy();
+        let scale = bbox(&mesh).1;
         let (mut sided, mut parted) = (0, 0);
         for (k, (t, _)) in h.leaves().enumerate() {
             let f = h.canonical_index(t) as usize;
             let (got, want) = (tess.corner_normals(k), u.corner_normals(f));
             for i in 0..3 {
                 let (v, uv) = (tess.triangles[k][i] as usize, u.triangles[f][i] as usize);
+                // Every limit position, darts and corners included, made at the vertex's
+                // own level here and at level 2 there.
+                let (p, q) = (tess.positions[v], u.positions[uv]);
+                assert!(
+                    (p - q).length() <= 1e-12 * scale,
+                    "{name} {scheme:?}: leaf {t} corner {i}: limit {p} vs {q}"
+                );
                 let stand_in = got[i] == tess.normals[v];
                 assert_eq!(
                     tess.normal_indices[k][i] as usize == v,
@@ -281,9 +289,8 @@ fn refined_everywhere_with_creases_each_side_of_a_crease_has_uniforms_normal() {
                 );
                 if tess.normal_indices[k][i] as usize == v || stand_in {
                     // One side, or a corner's wide side, which keeps the corner's normal:
-                    // at corners and darts the limit stencils are not exact (their 1-rings
-                    // do not subdivide by the smooth rules), so those normals depend on the
-                    // level they are made at, and the hierarchy makes them earlier.
+                    // the area-weighted normal of its faces, which depends on the level it
+                    // is made at (the hierarchy makes it earlier).
                     continue;
                 }
                 sided += 1;

@@ -138,11 +138,11 @@ proptest! {
     }
 
     #[test]
-    fn loop_limit_positions_do_not_depend_on_the_level(soup in random_mesh()) {
-        // Without tagged edges (boundaries still are creases). A dart (a vertex with one
-        // crease edge) has no exact limit mask under these rules: see `limit` docs.
+    fn loop_limit_positions_do_not_depend_on_the_level(soup in random_mesh(), seed in any::<u64>()) {
+        // With tagged edges half the time: crease vertices, corners and darts (one crease
+        // edge, whose limit is its 1-ring matrix's eigenvector), and boundaries.
         let mesh = build(&soup);
-        let creases = Creases::none();
+        let creases = creases_for(&mesh, seed);
         let s = refine_uniform(&mesh, Scheme::Loop, 3, &creases);
         let l0 = loop_limit_values(&s.levels()[0], mesh.positions());
         for level in &s.levels()[1..] {
@@ -369,4 +369,86 @@ fn side_normals_match_the_deep_faces_on_each_side_of_creases_and_corners() {
         total += check_sides(&ico, &creases, &format!("icosphere {seed}")).0;
     }
     assert!(total > 40, "{total} sides");
+}
+
+/// The largest angle, over the base vertices `pick` keeps, between the limit normal made at
+/// level 0 and the one made at each level to `levels`.
+fn normal_level_drift(
+    mesh: &HalfEdgeMesh,
+    creases: &Creases,
+    levels: usize,
+    pick: impl Fn(VertexId) -> bool,
+) -> f64 {
+    let s = refine_uniform(mesh, Scheme::Loop, levels, creases);
+    let n0 = loop_limit_normals(&s.levels()[0]);
+    let mut worst: f64 = 0.0;
+    for level in &s.levels()[1..] {
+        let nk = loop_limit_normals(level);
+        for v in mesh.vertices().filter(|&v| pick(v)) {
+            worst = worst.max(nk[v.idx()].angle_between(n0[v.idx()]));
+        }
+    }
+    worst
+}
+
+/// Per base vertex `pick` keeps: the angle between its limit normal (made at level 0) and
+/// the normalised sum of the level-`deep` face normals around it.
+fn normal_against_faces(
+    mesh: &HalfEdgeMesh,
+    creases: &Creases,
+    deep: usize,
+    pick: impl Fn(VertexId) -> bool,
+) -> Vec<f64> {
+    let s = refine_uniform(mesh, Scheme::Loop, deep, creases);
+    let normals = loop_limit_normals(&s.levels()[0]);
+    let fine = &s.finest().mesh;
+    mesh.vertices()
+        .filter(|&v| pick(v))
+        .map(|v| {
+            let fan: DVec3 = fine
+                .outgoing_ccw(v)
+                .map(|h| fine.face_normal(fine.face(h)))
+                .sum();
+            fan.normalize().angle_between(normals[v.idx()])
+        })
+        .collect()
+}
+
+#[test]
+fn a_darts_limit_normal_does_not_depend_on_the_level_and_the_deep_faces_converge_to_it() {
+    // Darts (one crease edge) of valences 5 to 7 on a perturbed icosphere and torus. The
+    // normal made from the 1-ring's eigenvectors is the same at every level (to 2e-8 rad at
+    // one valence-5 dart; the smooth formula drifted by 0.13 rad on these meshes),
+    // and the faces round each dart turn towards it level by level (at about 0.68 per
+    // level: 0.025, 0.017, 0.012, 0.008 rad at levels 5 to 8 for the slowest): their angle
+    // to it at level 7 is under 0.6 of level 5's, where a wrong normal would hold them off.
+    let meshes = [
+        build(&fx::perturbed(fx::icosphere(1), 5, 0.1)),
+        build(&fx::perturbed(fx::torus(7, 5), 6, 0.05)),
+    ];
+    let mut darts = 0;
+    for mesh in &meshes {
+        // One crease edge at every third vertex: from it to its first ring neighbour.
+        let edges: Vec<_> = mesh
+            .vertices()
+            .filter(|v| v.idx() % 3 == 0)
+            .filter_map(|v| mesh.outgoing(v).map(|h| mesh.edge(h)))
+            .collect();
+        let creases = Creases::from_edges(mesh, edges);
+        let crease_count = |v: VertexId| {
+            mesh.outgoing_ccw(v)
+                .filter(|&h| creases.is_crease(mesh, mesh.edge(h)))
+                .count()
+        };
+        let is_dart = |v: VertexId| !mesh.is_boundary_vertex(v) && crease_count(v) == 1;
+        darts += mesh.vertices().filter(|&v| is_dart(v)).count();
+        let drift = normal_level_drift(mesh, &creases, 4, is_dart);
+        assert!(drift < 1e-6, "dart normals drift {drift} rad over levels");
+        let coarse = normal_against_faces(mesh, &creases, 5, is_dart);
+        let deep = normal_against_faces(mesh, &creases, 7, is_dart);
+        for (e5, e7) in coarse.iter().zip(&deep) {
+            assert!(*e7 <= 0.6 * e5 + 1e-9, "a dart's faces: {e5} -> {e7} rad");
+        }
+    }
+    assert!(darts > 10, "{darts} darts");
 }

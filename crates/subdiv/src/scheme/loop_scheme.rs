@@ -8,7 +8,8 @@
 //!   `β = (1/n) (5/8 − (3/8 + 1/4 cos(2π/n))²)`; crease (two crease neighbours `a, b`):
 //!   `3/4 v + 1/8 (a + b)` (the cubic B-spline curve rule); corner: `v`.
 //! - Limit position, smooth: `(1 − nχ) v + χ Σ v_j`, `χ = 1 / (3/(8β) + n)`; crease:
-//!   `(a + 4v + b) / 6`; corner: `v`.
+//!   `(a + 4v + b) / 6`; corner: `v`; a dart (one crease edge), whose crease edge's point
+//!   is its midpoint, the 1-ring matrix's left eigenvector ([`dart_limit_position`]).
 //! - Limit tangents, smooth: `Σ cos(2πj/n) v_j` and `Σ sin(2πj/n) v_j`, whose cross product
 //!   is the normal, oriented with the faces. Crease and boundary: per sector (the fan
 //!   between two crease edges), along the crease and across it ([`sector_tangents`]).
@@ -102,6 +103,112 @@ pub fn limit_position(nb: &VertexNeighbourhood) -> VertexMask {
             center: 1.0,
             ring: RingWeights::None,
         },
+    }
+}
+
+/// The limit position of a *dart*: an interior vertex of valence `valence` with one crease
+/// edge, to ring position `at`. The vertex follows the smooth rule but its crease edge's
+/// point is the edge's midpoint, so the smooth limit mask does not hold; the limit is the
+/// left eigenvector, for eigenvalue 1, of the 1-ring's subdivision matrix under these rules
+/// (vertex: `1 − nβ, β, …`; the crease edge: `1/2, 1/2`; every other edge
+/// `3/8, 3/8, 1/8, 1/8`), found by power iteration: its other eigenvalues are below 1 in
+/// modulus (about 0.6 at most), and 400 steps take their share below 1e-80.
+pub fn dart_limit_position(valence: usize, at: usize) -> VertexMask {
+    let n = valence;
+    let b = beta(n);
+    // l = [centre, ring…]; l ← l S, where row 0 of S is the vertex point and row 1 + j the
+    // edge point towards ring neighbour j.
+    let mut l = vec![0.0; n + 1];
+    l[0] = 1.0;
+    let mut next = vec![0.0; n + 1];
+    for _ in 0..400 {
+        next.iter_mut().for_each(|x| *x = 0.0);
+        next[0] += l[0] * (1.0 - n as f64 * b);
+        for j in 0..n {
+            next[1 + j] += l[0] * b;
+        }
+        for j in 0..n {
+            let w = l[1 + j];
+            if j == at % n {
+                next[0] += 0.5 * w;
+                next[1 + j] += 0.5 * w;
+            } else {
+                next[0] += 0.375 * w;
+                next[1 + j] += 0.375 * w;
+                next[1 + (j + n - 1) % n] += 0.125 * w;
+                next[1 + (j + 1) % n] += 0.125 * w;
+            }
+        }
+        std::mem::swap(&mut l, &mut next);
+    }
+    let sum: f64 = l.iter().sum();
+    VertexMask {
+        center: l[0] / sum,
+        ring: RingWeights::Dense(l[1..].iter().map(|w| w / sum).collect()),
+    }
+}
+
+/// The limit tangents of a dart (see [`dart_limit_position`]): the left eigenvectors of the
+/// 1-ring matrix for its largest eigenvalues below 1, one mirror-symmetric about the crease
+/// edge and one antisymmetric (the mirror through the crease maps the rules onto
+/// themselves, so every eigenvector is one or the other), by power iteration from the
+/// smooth tangents turned to the crease, `cos` and `sin` of `2π(j − at)/n`; their images'
+/// cross product is the normal, oriented as the smooth tangents' is. Each iterate keeps a
+/// zero sum, which removes eigenvalue 1's eigenvector (the limit position's mask) from it.
+pub fn dart_tangents(valence: usize, at: usize) -> TangentMasks {
+    let n = valence;
+    let b = beta(n);
+    let at = at % n;
+    let mirror = |j: usize| (2 * at + n - j % n) % n;
+    let step = |l: &[f64], next: &mut [f64]| {
+        next.iter_mut().for_each(|x| *x = 0.0);
+        next[0] += l[0] * (1.0 - n as f64 * b);
+        for j in 0..n {
+            next[1 + j] += l[0] * b;
+            let w = l[1 + j];
+            if j == at {
+                next[0] += 0.5 * w;
+                next[1 + j] += 0.5 * w;
+            } else {
+                next[0] += 0.375 * w;
+                next[1 + j] += 0.375 * w;
+                next[1 + (j + n - 1) % n] += 0.125 * w;
+                next[1 + (j + 1) % n] += 0.125 * w;
+            }
+        }
+    };
+    let angle = |j: usize| TAU * ((j + n - at) % n) as f64 / n as f64;
+    let iterate = |start: Vec<f64>, sign: f64| {
+        let mut l = start.clone();
+        let mut next = vec![0.0; n + 1];
+        for _ in 0..400 {
+            step(&l, &mut next);
+            // Keep the symmetry class and a zero sum, which is no share of eigenvalue 1's
+            // eigenvector (rounding would bring them in, and they would grow).
+            for j in 0..n {
+                l[1 + j] = 0.5 * (next[1 + j] + sign * next[1 + mirror(j)]);
+            }
+            l[0] = 0.0;
+            l[0] = -l.iter().sum::<f64>();
+            let scale = l.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            l.iter_mut().for_each(|x| *x /= scale);
+        }
+        if l.iter().zip(&start).map(|(a, b)| a * b).sum::<f64>() < 0.0 {
+            l.iter_mut().for_each(|x| *x = -*x);
+        }
+        VertexMask {
+            center: l[0],
+            ring: RingWeights::Dense(l[1..].to_vec()),
+        }
+    };
+    let cos: Vec<f64> = (0..n).map(|j| angle(j).cos()).collect();
+    let mut first = vec![-cos.iter().sum::<f64>()];
+    first.extend(&cos);
+    let mut second = vec![0.0];
+    second.extend((0..n).map(|j| angle(j).sin()));
+    TangentMasks {
+        first: iterate(first, 1.0),
+        second: iterate(second, -1.0),
     }
 }
 
