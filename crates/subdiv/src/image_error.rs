@@ -16,7 +16,7 @@
 use glam::DVec3;
 
 use crate::bounds::ring_detail;
-use crate::fan::{FanEdge, FanVertex, Patch};
+use crate::fan::{Fan, FanEdge, FanVertex, Patch};
 use crate::hierarchy::{Hierarchy, NONE, Tri};
 use crate::limit::NextLevel;
 use crate::neighbourhood::{EdgeValues, RingValues};
@@ -151,6 +151,7 @@ fn geometric_bound_over(
     scratch: &mut Vec<DVec3>,
     enough: f64,
 ) -> Option<f64> {
+    let at_id = at;
     let (tri, at) = (&h.tris[t as usize], &h.tris[at as usize]);
     let (p, n) = flat(h, tri);
     let n = n?;
@@ -168,7 +169,12 @@ fn geometric_bound_over(
                 rings[i].extend(
                     (0..fan.ring.len()).map(|j| stencil::loop_edge_point(&FanEdge { h, fan, j })),
                 );
-                g = rings[i].iter().fold(g, |g, &q| g.max(dist(q)));
+                let side = own_side(fan, at_id);
+                g = rings[i]
+                    .iter()
+                    .enumerate()
+                    .filter(|&(j, _)| side.is_none_or(|(a, b)| within(j, a, b)))
+                    .fold(g, |g, (_, &q)| g.max(dist(q)));
             }
             if g > enough
                 && let Some(g2) =
@@ -185,6 +191,31 @@ fn geometric_bound_over(
             }
             Some(g + 2.0 * ring_detail(h, patch)?)
         }
+    }
+}
+
+/// Where the crease edges at `fan`'s centre part its faces into two or more sides, the ring
+/// positions `(a, b)` of the crease edges that bound the side triangle `t` lies on (from `a`
+/// counter-clockwise to `b`); `None` for one side. Under the crease rules a side's limit
+/// surface is made from its own points and the crease's alone (a crease point from crease
+/// points, every other point from the faces round it, all on its side), so `t`'s patch lies
+/// in the hull of its 1-ring's points on its side.
+fn own_side(fan: &Fan, t: u32) -> Option<(usize, usize)> {
+    let creases: Vec<usize> = (0..fan.crease.len()).filter(|&j| fan.crease[j]).collect();
+    if stencil::sector_count(fan.boundary, &creases) < 2 {
+        return None;
+    }
+    let face = fan.tris.iter().position(|&(u, _)| u == t)?;
+    let s = stencil::sector_of_face(&creases, face);
+    Some((creases[s], creases[(s + 1) % creases.len()]))
+}
+
+/// Whether ring position `j` lies from `a` counter-clockwise to `b`, both included.
+fn within(j: usize, a: usize, b: usize) -> bool {
+    if a <= b {
+        a <= j && j <= b
+    } else {
+        j >= a || j <= b
     }
 }
 

@@ -83,6 +83,7 @@ fn refined_everywhere(
 fn deeper_than_every_leaf(
     mesh: &HalfEdgeMesh,
     scheme: Scheme,
+    creases: &Creases,
     r: &AdaptiveRefiner,
     deeper: u8,
 ) -> (UniformSubdivision, u8) {
@@ -92,12 +93,7 @@ fn deeper_than_every_leaf(
         .map(|(_, t)| t.level())
         .max()
         .unwrap();
-    let u = refine_uniform(
-        mesh,
-        scheme,
-        usize::from(deepest + deeper),
-        &Creases::none(),
-    );
+    let u = refine_uniform(mesh, scheme, usize::from(deepest + deeper), creases);
     (u, deepest)
 }
 
@@ -336,11 +332,12 @@ proptest! {
 fn check_geometric_error(
     mesh: &HalfEdgeMesh,
     scheme: Scheme,
+    creases: &Creases,
     r: &AdaptiveRefiner,
     deeper: u8,
 ) -> usize {
     let h = r.hierarchy();
-    let (u, deepest) = deeper_than_every_leaf(mesh, scheme, r, deeper);
+    let (u, deepest) = deeper_than_every_leaf(mesh, scheme, creases, r, deeper);
     // On the limit surface for Loop; the butterfly's points are its limit points.
     let points = u.limit_positions();
     let fine = &u.finest().mesh;
@@ -386,23 +383,61 @@ proptest! {
         let scheme = if butterfly { Scheme::Butterfly } else { Scheme::Loop };
         let mesh = build(&soup);
         let r = refined_everywhere(&mesh, scheme, &Creases::none(), level);
-        check_geometric_error(&mesh, scheme, &r, 5);
+        check_geometric_error(&mesh, scheme, &Creases::none(), &r, 5);
+    }
+
+    #[test]
+    fn the_geometric_error_bound_holds_five_levels_deeper_with_creases(
+        soup in random_mesh(),
+        level in 0u8..3,
+        butterfly in any::<bool>(),
+        seed in any::<u64>(),
+    ) {
+        let scheme = if butterfly { Scheme::Butterfly } else { Scheme::Loop };
+        let mesh = build(&soup);
+        let creases = Creases::from_edges(&mesh, {
+            let mut rng = fx::Rng::new(seed);
+            mesh.edges().filter(move |_| rng.unit() < 0.2).collect::<Vec<_>>()
+        });
+        let r = refined_everywhere(&mesh, scheme, &creases, level);
+        check_geometric_error(&mesh, scheme, &creases, &r, 5);
+    }
+}
+
+#[test]
+fn at_a_crease_the_geometric_error_bound_reads_the_leafs_own_side() {
+    // The cube with every edge creased is its own limit surface (flat faces, straight
+    // edges): each face's patch is made from its own face's points and its edges', so G is
+    // zero on every leaf, where the points across a crease would make it the cube's size.
+    let cube = shipped("cube");
+    let creases = Creases::by_dihedral_angle(&cube, 30.0);
+    for level in 0..3u8 {
+        let r = refined_everywhere(&cube, Scheme::Loop, &creases, level);
+        let h = r.hierarchy();
+        for (t, _) in h.leaves() {
+            let g = predicate::geometric_error(h, t).expect("a flat triangle");
+            assert!(g < 1e-12, "level {level} leaf {t}: G = {g}");
+        }
     }
 }
 
 #[test]
 fn the_geometric_error_bound_holds_on_shipped_meshes_and_mixed_levels() {
     let mut total = 0;
-    for (name, scheme) in [
-        ("teapot", Scheme::Loop),
-        ("fandisk", Scheme::Loop),
-        ("bunny", Scheme::Butterfly),
-        ("cube", Scheme::Loop),
-        ("icosahedron", Scheme::Butterfly),
+    for (name, scheme, crease_angle) in [
+        ("teapot", Scheme::Loop, None),
+        ("fandisk", Scheme::Loop, None),
+        ("fandisk", Scheme::Loop, Some(40.0)),
+        ("bunny", Scheme::Butterfly, None),
+        ("cube", Scheme::Loop, None),
+        ("cube", Scheme::Loop, Some(30.0)),
+        ("mech-holes-shark", Scheme::Loop, Some(40.0)),
+        ("icosahedron", Scheme::Butterfly, None),
     ] {
         let mesh = shipped(name);
-        let mut r =
-            AdaptiveRefiner::new(&mesh, scheme, &Creases::none(), AdaptiveOptions::default());
+        let creases =
+            crease_angle.map_or_else(Creases::none, |a| Creases::by_dihedral_angle(&mesh, a));
+        let mut r = AdaptiveRefiner::new(&mesh, scheme, &creases, AdaptiveOptions::default());
         // Random splits: leaves of mixed levels, some whose own ring is incomplete.
         let mut rng = fx::Rng::new(17);
         let cap = if mesh.num_faces() > 1000 { 1 } else { 3 };
@@ -414,7 +449,7 @@ fn the_geometric_error_bound_holds_on_shipped_meshes_and_mixed_levels() {
                 r.split_leaf(pick).unwrap();
             }
         }
-        total += check_geometric_error(&mesh, scheme, &r, 3);
+        total += check_geometric_error(&mesh, scheme, &creases, &r, 3);
     }
     assert!(total > 100_000, "{total} checks");
 }
@@ -431,7 +466,7 @@ fn check_silhouettes(
     deeper: u8,
 ) -> (usize, usize) {
     let h = r.hierarchy();
-    let (u, deepest) = deeper_than_every_leaf(mesh, Scheme::Loop, r, deeper);
+    let (u, deepest) = deeper_than_every_leaf(mesh, Scheme::Loop, &Creases::none(), r, deeper);
     let points = u.limit_positions();
     let normals = subtrace_subdiv::limit::loop_limit_normals(u.finest());
     let fine = &u.finest().mesh;
