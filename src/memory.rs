@@ -9,11 +9,7 @@ pub const BUDGET_VARIABLE: &str = "SUBTRACE_MEMORY_BUDGET_MIB";
 /// The budget: [`BUDGET_VARIABLE`] if set, otherwise a quarter of the machine's physical
 /// memory (from `/proc/meminfo`), or 4 GiB where that cannot be read.
 pub fn default_budget_bytes() -> u64 {
-    if let Some(mib) = std::env::var(BUDGET_VARIABLE)
-        .ok()
-        .and_then(|v| v.trim().parse::<u64>().ok())
-        .filter(|&m| m > 0)
-    {
+    if let Some(mib) = budget_variable_mib() {
         return mib.saturating_mul(1 << 20);
     }
     let total = std::fs::read_to_string("/proc/meminfo").ok().and_then(|s| {
@@ -82,15 +78,19 @@ pub fn adaptive_leaves_within(bytes: u64) -> usize {
 /// Where the budget comes from, for messages: "set by SUBTRACE_MEMORY_BUDGET_MIB" or "a
 /// quarter of this machine's memory".
 pub fn budget_origin() -> &'static str {
-    let set = std::env::var(BUDGET_VARIABLE)
-        .ok()
-        .and_then(|v| v.trim().parse::<u64>().ok())
-        .is_some_and(|m| m > 0);
-    if set {
+    if budget_variable_mib().is_some() {
         "set by SUBTRACE_MEMORY_BUDGET_MIB"
     } else {
         "a quarter of this machine's memory; SUBTRACE_MEMORY_BUDGET_MIB sets another"
     }
+}
+
+/// [`BUDGET_VARIABLE`]'s budget in MiB, if it is set to a positive integer.
+fn budget_variable_mib() -> Option<u64> {
+    std::env::var(BUDGET_VARIABLE)
+        .ok()
+        .and_then(|v| v.trim().parse::<u64>().ok())
+        .filter(|&m| m > 0)
 }
 
 /// `bytes` in GiB, for messages.

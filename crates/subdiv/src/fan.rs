@@ -85,6 +85,16 @@ impl Fan {
     fn crease_count(&self) -> usize {
         self.crease.iter().filter(|&&c| c).count()
     }
+
+    /// The ring positions of the crease edges at the centre, where they part its faces into
+    /// two or more sides (`stencil::sector_count`); `None` for one side.
+    pub(crate) fn sides(&self) -> Option<Vec<usize>> {
+        if self.crease_count() < 2 {
+            return None;
+        }
+        let creases: Vec<usize> = (0..self.crease.len()).filter(|&j| self.crease[j]).collect();
+        (crate::stencil::sector_count(self.boundary, &creases) >= 2).then_some(creases)
+    }
 }
 
 /// The three corner fans of one triangle at its level, and the butterfly masks made so

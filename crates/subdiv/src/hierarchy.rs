@@ -201,6 +201,11 @@ pub struct Sides {
 }
 
 impl Sides {
+    /// Loop: the unit limit normal of each side; empty for the butterfly.
+    pub fn normals(&self) -> &[DVec3] {
+        &self.normals
+    }
+
     /// The side base triangle `base` lies on, if it is one of the vertex's.
     pub fn side_of(&self, base: u32) -> Option<u8> {
         self.of_base
@@ -224,9 +229,7 @@ pub struct Hierarchy {
     /// All vertex identities; the input vertices first.
     pub(crate) vertices: Vec<Vertex>,
     /// The vertices whose crease edges part their faces into two or more sides (crease
-    /// vertices and corners, Loop): per vertex identity, the unit limit normal of each side
-    /// with a base triangle on that side (every triangle at the vertex descends from one of
-    /// them).
+    /// vertices and corners), by vertex identity.
     pub(crate) sides: FxHashMap<u32, Sides>,
 }
 
@@ -353,18 +356,6 @@ impl Hierarchy {
     /// more (crease vertices and corners); `None` where it has one.
     pub fn sides(&self, v: u32) -> Option<&Sides> {
         self.sides.get(&v)
-    }
-
-    /// The unit limit normal of the side of vertex identity `v` that base triangle `base`
-    /// lies on, where `v` has two or more sides (Loop); `None` where `v` has one tangent
-    /// plane (its [`Vertex::normal`]), `base` is on none of its sides, or the scheme is the
-    /// butterfly (its tessellation averages each side's faces).
-    pub fn side_normal(&self, v: u32, base: u32) -> Option<DVec3> {
-        let sides = self.sides.get(&v)?;
-        sides
-            .normals
-            .get(usize::from(sides.side_of(base)?))
-            .copied()
     }
 
     /// Whether some vertex has more than one side (see [`Hierarchy::sides`]).

@@ -201,10 +201,7 @@ fn geometric_bound_over(
 /// points, every other point from the faces round it, all on its side), so `t`'s patch lies
 /// in the hull of its 1-ring's points on its side.
 fn own_side(fan: &Fan, t: u32) -> Option<(usize, usize)> {
-    let creases: Vec<usize> = (0..fan.crease.len()).filter(|&j| fan.crease[j]).collect();
-    if stencil::sector_count(fan.boundary, &creases) < 2 {
-        return None;
-    }
+    let creases = fan.sides()?;
     let face = fan.tris.iter().position(|&(u, _)| u == t)?;
     let s = stencil::sector_of_face(&creases, face);
     Some((creases[s], creases[(s + 1) % creases.len()]))

@@ -25,40 +25,11 @@ pub fn vertex_limit(h: &Hierarchy, fan: &Fan, scratch: &mut Vec<DVec3>) -> (DVec
     }
 }
 
-/// The limit position and normal of the edge point `m` of edge `j` of `tri` (at position
-/// `m_pos`), from its virtual level-`k + 1` ring `[b', bc, ca, a', ad, bd]` (or
-/// `[b', bc, ca, a']` on the boundary), computed from the level-`k` corner fans `fans`
-/// of `tri`, never from neighbours that may not exist yet (`docs/algorithm.md`, "The
-/// existence rule", consequence 3). For all three edges at once, [`NextLevel::of`] does the
-/// work once.
-///
-/// # Panics
-///
-/// If the fans are not those of `tri`'s corners (a bug).
-pub fn edge_point_limit(
-    h: &Hierarchy,
-    tri: &Tri,
-    fans: &[Fan; 3],
-    j: usize,
-    m_pos: DVec3,
-    scratch: &mut Vec<DVec3>,
-) -> (DVec3, DVec3) {
-    if h.scheme == Scheme::Butterfly {
-        return (m_pos, DVec3::ZERO);
-    }
-    let mut need = [false; 3];
-    need[j] = true;
-    NextLevel::of(h, tri, fans, need, scratch).limits[j].expect("edge j was needed")
-}
-
 /// The sides of a base-mesh vertex whose crease edges part its fan `fan` into two or more
 /// sectors: the side of each of the fan's triangles (level 0: base triangles) and, for Loop,
 /// each side's unit limit normal. `None` for one sector.
 pub fn vertex_sides(h: &Hierarchy, fan: &Fan, scratch: &mut Vec<DVec3>) -> Option<Sides> {
-    let creases: Vec<usize> = (0..fan.ring.len()).filter(|&j| fan.crease[j]).collect();
-    if stencil::sector_count(fan.boundary, &creases) < 2 {
-        return None;
-    }
+    let creases = fan.sides()?;
     let normals = match h.scheme {
         Scheme::Loop => {
             let ring: Vec<DVec3> = fan.ring.iter().map(|&r| h.pos(r)).collect();

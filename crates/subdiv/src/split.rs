@@ -146,29 +146,23 @@ impl Splitter {
         let (pos, limit, normal) = match next {
             Some(n) => {
                 let (limit, normal) = n.limits[j].expect("the limits of every new edge point");
-                if let (Some(other), Some([here, there])) = (other_base, n.sides[j]) {
-                    let sides = Sides {
-                        of_base: vec![(tri.base, 0), (other, 1)],
-                        normals: vec![here, there],
-                    };
-                    h.sides.insert(vertex, sides);
-                }
                 (n.edges[j], limit, normal)
             }
             None => {
                 let Patch { fans, masks, .. } = &mut self.patch;
                 let pos = stencil::edge_point(h.scheme, &PatchEdge::new(h, tri, fans, j), masks);
-                if let Some(other) = other_base {
-                    let sides = Sides {
-                        of_base: vec![(tri.base, 0), (other, 1)],
-                        normals: Vec::new(),
-                    };
-                    h.sides.insert(vertex, sides);
-                }
                 // The butterfly interpolates; its normals come from the tessellation.
                 (pos, pos, DVec3::ZERO)
             }
         };
+        if let Some(other) = other_base {
+            // Loop's sides' normals; the butterfly's tessellation averages each side's faces.
+            let normals = next
+                .and_then(|n| n.sides[j])
+                .map_or_else(Vec::new, Vec::from);
+            let of_base = vec![(tri.base, 0), (other, 1)];
+            h.sides.insert(vertex, Sides { of_base, normals });
+        }
         h.vertices.push(Vertex {
             level: tri.level + 1,
             limit,

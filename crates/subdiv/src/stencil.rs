@@ -187,14 +187,13 @@ pub fn loop_limit_normal(n: &impl VertexNeighbours<DVec3>, scratch: &mut Vec<DVe
 /// The unit limit normal of `n`, whose ring values `ring` holds: a dart's own tangents, or
 /// [`loop_limit_normal_of_ring`].
 fn limit_normal(n: &impl VertexNeighbours<DVec3>, centre: DVec3, ring: &[DVec3]) -> DVec3 {
-    let nb = described(n, ring.len());
     if let Some(at) = n.dart() {
         let t = loop_scheme::dart_tangents(ring.len(), at);
         if let Some(normal) = apply_tangents(&t, centre, ring).try_normalize() {
             return normal;
         }
     }
-    loop_limit_normal_of_ring(centre, ring, &nb)
+    loop_limit_normal_of_ring(centre, ring, &described(n, ring.len()))
 }
 
 /// Loop's limit position and unit limit normal of the vertex `n`, its ring gathered once
@@ -231,10 +230,9 @@ pub fn loop_limit_normal_of_ring(center: DVec3, ring: &[DVec3], nb: &VertexNeigh
             sector_normal(center, ring)
         }
         VertexKind::Crease { a, b } => {
-            let first: Vec<DVec3> = ring[a..=b].to_vec();
-            let second: Vec<DVec3> = ring[b..].iter().chain(&ring[..=a]).copied().collect();
-            sector_normal(center, &first).normalize_or_zero()
-                + sector_normal(center, &second).normalize_or_zero()
+            let mut sides = Vec::with_capacity(2);
+            loop_sector_normals(center, ring, false, &[a, b], &mut sides);
+            sides.iter().sum()
         }
         _ => DVec3::ZERO,
     };
@@ -251,8 +249,9 @@ pub fn loop_limit_normal_of_ring(center: DVec3, ring: &[DVec3], nb: &VertexNeigh
 /// one normal per sector, in that order; it is left empty when the faces form one sector
 /// (no crease or a dart inside, a boundary vertex with no tagged edge).
 ///
-/// - A crease vertex (two crease edges inside) has the sector tangents of
-///   [`loop_limit_normal_of_ring`], whose normalised sum is its vertex normal.
+/// - A crease vertex (two crease edges inside): each side's sector tangents
+///   ([`loop_scheme::sector_tangents`]); [`loop_limit_normal_of_ring`] sums the two for its
+///   vertex normal.
 /// - A corner (three or more) keeps its position, and each crease curve leaves it along its
 ///   first control edge (the curve's end rule halves that edge at every level). A side of
 ///   one or two faces has no interior eigenvalue above the curves' 1/2, so its tangent plane
@@ -276,7 +275,6 @@ pub fn loop_sector_normals(
     }
     let n = ring.len();
     let corner = creases.len() > 2;
-    let own = ring_fan_normal(center, ring, boundary).normalize_or_zero();
     let mut sector = Vec::with_capacity(n + 1);
     for s in 0..sectors {
         let (a, b) = (creases[s], creases[(s + 1) % creases.len()]);
@@ -289,28 +287,28 @@ pub fn loop_sector_normals(
             }
             j = (j + 1) % n;
         }
-        let fan = ring_fan_normal(center, &sector, true);
+        let fan = || ring_fan_normal(center, &sector, true);
         let faces = sector.len() - 1;
         let normal = match (corner, faces) {
             (false, _) => sector_normal(center, &sector),
             (true, 3..) => {
-                out.push(own);
+                out.push(ring_fan_normal(center, ring, boundary).normalize_or_zero());
                 continue;
             }
             (true, _) => {
                 let (ea, eb) = (sector[0] - center, sector[faces] - center);
                 let c = ea.cross(eb);
                 if c.length() > 0.05 * ea.length() * eb.length() {
-                    if c.dot(fan) < 0.0 { -c } else { c }
+                    if c.dot(fan()) < 0.0 { -c } else { c }
                 } else {
-                    fan
+                    fan()
                 }
             }
         };
         out.push(
             normal
                 .try_normalize()
-                .unwrap_or_else(|| fan.normalize_or_zero()),
+                .unwrap_or_else(|| fan().normalize_or_zero()),
         );
     }
 }

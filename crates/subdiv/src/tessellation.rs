@@ -28,7 +28,7 @@ pub struct Tessellation {
     /// Per triangle, the indices into `normals` of its corners' normals; empty when every
     /// corner takes its vertex's normal. A vertex on a crease has one tangent plane per
     /// side, so the triangles on each side name that side's normal there
-    /// (`Hierarchy::side_normal`).
+    /// (`Hierarchy::sides`).
     pub normal_indices: Vec<[u32; 3]>,
     /// The level of the leaf each triangle comes from.
     pub levels: Vec<u8>,
@@ -68,7 +68,14 @@ impl Tessellation {
             .collect();
         let mut out = Tessellation::default();
         let mut index = vec![NONE; h.vertices.len()];
-        // The vertex identity of each output vertex, where some vertex has sides.
+        // Per output vertex, its identity if it has sides (NONE otherwise), where any has.
+        let mut sided = Vec::new();
+        if h.has_sides() {
+            sided.resize(h.vertices.len(), false);
+            for &v in h.sides.keys() {
+                sided[v as usize] = true;
+            }
+        }
         let mut identity = Vec::new();
         for chunk in &chunks {
             for &v in &chunk.named {
@@ -76,8 +83,8 @@ impl Tessellation {
                     index[v as usize] = out.positions.len() as u32;
                     out.positions.push(h.vertices[v as usize].limit);
                     out.normals.push(h.vertices[v as usize].normal);
-                    if h.has_sides() {
-                        identity.push(v);
+                    if !sided.is_empty() {
+                        identity.push(if sided[v as usize] { v } else { NONE });
                     }
                 }
             }
@@ -138,29 +145,26 @@ impl Tessellation {
     }
 }
 
-/// [`Tessellation::normal_indices`] of `t`'s triangles (`identity`: the vertex identity of
-/// each of its vertices; `t.base` the base triangle of each triangle), appending each side
-/// normal they use to `t.normals` once: Loop's limit normal of the side
-/// ([`Hierarchy::side_normal`]), or for the butterfly the area-weighted normal of the side's
+/// [`Tessellation::normal_indices`] of `t`'s triangles (`identity`: per vertex, its vertex
+/// identity if it has sides, else `NONE`; `t.base` the base triangle of each triangle),
+/// appending each side normal they use to `t.normals` once: Loop's limit normal of the side
+/// ([`Hierarchy::sides`]), or for the butterfly the area-weighted normal of the side's
 /// triangles at the vertex (Gouraud's, one side at a time).
 fn side_normal_indices(h: &Hierarchy, t: &mut Tessellation, identity: &[u32]) -> Vec<[u32; 3]> {
     let mut slot: FxHashMap<(u32, u8), u32> = FxHashMap::default();
     let first = t.normals.len();
     let mut out = Vec::with_capacity(t.triangles.len());
     for (k, tri) in t.triangles.iter().enumerate() {
-        let face = {
-            let [a, b, c] = tri.map(|v| t.positions[v as usize]);
-            (b - a).cross(c - a)
-        };
-        out.push(tri.map(|v| {
+        let mut corners = *tri;
+        for (i, &v) in tri.iter().enumerate() {
             let id = identity[v as usize];
-            let Some(sides) = h.sides(id) else {
-                return v;
+            let Some(sides) = (id != NONE).then(|| h.sides(id)).flatten() else {
+                continue;
             };
             let Some(side) = sides.side_of(t.base[k]) else {
-                return v;
+                continue;
             };
-            let i = *slot.entry((id, side)).or_insert_with(|| {
+            let n = *slot.entry((id, side)).or_insert_with(|| {
                 t.normals.push(match h.scheme {
                     Scheme::Loop => sides.normals[usize::from(side)],
                     Scheme::Butterfly => DVec3::ZERO,
@@ -168,10 +172,12 @@ fn side_normal_indices(h: &Hierarchy, t: &mut Tessellation, identity: &[u32]) ->
                 (t.normals.len() - 1) as u32
             });
             if h.scheme == Scheme::Butterfly {
-                t.normals[i as usize] += face;
+                let [a, b, c] = tri.map(|v| t.positions[v as usize]);
+                t.normals[n as usize] += (b - a).cross(c - a);
             }
-            i
-        }));
+            corners[i] = n;
+        }
+        out.push(corners);
     }
     if h.scheme == Scheme::Butterfly {
         for n in &mut t.normals[first..] {

@@ -114,37 +114,39 @@ pub fn limit_position(nb: &VertexNeighbourhood) -> VertexMask {
 /// `3/8, 3/8, 1/8, 1/8`), found by power iteration: its other eigenvalues are below 1 in
 /// modulus (about 0.6 at most), and 400 steps take their share below 1e-80.
 pub fn dart_limit_position(valence: usize, at: usize) -> VertexMask {
-    let n = valence;
-    let b = beta(n);
-    // l = [centre, ring…]; l ← l S, where row 0 of S is the vertex point and row 1 + j the
-    // edge point towards ring neighbour j.
-    let mut l = vec![0.0; n + 1];
+    let mut l = vec![0.0; valence + 1];
     l[0] = 1.0;
-    let mut next = vec![0.0; n + 1];
+    let mut next = vec![0.0; valence + 1];
     for _ in 0..400 {
-        next.iter_mut().for_each(|x| *x = 0.0);
-        next[0] += l[0] * (1.0 - n as f64 * b);
-        for j in 0..n {
-            next[1 + j] += l[0] * b;
-        }
-        for j in 0..n {
-            let w = l[1 + j];
-            if j == at % n {
-                next[0] += 0.5 * w;
-                next[1 + j] += 0.5 * w;
-            } else {
-                next[0] += 0.375 * w;
-                next[1 + j] += 0.375 * w;
-                next[1 + (j + n - 1) % n] += 0.125 * w;
-                next[1 + (j + 1) % n] += 0.125 * w;
-            }
-        }
+        dart_step(valence, at % valence, &l, &mut next);
         std::mem::swap(&mut l, &mut next);
     }
     let sum: f64 = l.iter().sum();
     VertexMask {
         center: l[0] / sum,
         ring: RingWeights::Dense(l[1..].iter().map(|w| w / sum).collect()),
+    }
+}
+
+/// One step `next = l S` of a left vector `l = [centre, ring…]` through a dart's 1-ring
+/// matrix `S` (valence `n`, crease edge to ring position `at`): row 0 of `S` is the vertex
+/// point, row `1 + j` the edge point towards ring neighbour `j`.
+fn dart_step(n: usize, at: usize, l: &[f64], next: &mut [f64]) {
+    let b = beta(n);
+    next.iter_mut().for_each(|x| *x = 0.0);
+    next[0] += l[0] * (1.0 - n as f64 * b);
+    for j in 0..n {
+        next[1 + j] += l[0] * b;
+        let w = l[1 + j];
+        if j == at {
+            next[0] += 0.5 * w;
+            next[1 + j] += 0.5 * w;
+        } else {
+            next[0] += 0.375 * w;
+            next[1 + j] += 0.375 * w;
+            next[1 + (j + n - 1) % n] += 0.125 * w;
+            next[1 + (j + 1) % n] += 0.125 * w;
+        }
     }
 }
 
@@ -157,39 +159,20 @@ pub fn dart_limit_position(valence: usize, at: usize) -> VertexMask {
 /// zero sum, which removes eigenvalue 1's eigenvector (the limit position's mask) from it.
 pub fn dart_tangents(valence: usize, at: usize) -> TangentMasks {
     let n = valence;
-    let b = beta(n);
     let at = at % n;
     let mirror = |j: usize| (2 * at + n - j % n) % n;
-    let step = |l: &[f64], next: &mut [f64]| {
-        next.iter_mut().for_each(|x| *x = 0.0);
-        next[0] += l[0] * (1.0 - n as f64 * b);
-        for j in 0..n {
-            next[1 + j] += l[0] * b;
-            let w = l[1 + j];
-            if j == at {
-                next[0] += 0.5 * w;
-                next[1 + j] += 0.5 * w;
-            } else {
-                next[0] += 0.375 * w;
-                next[1 + j] += 0.375 * w;
-                next[1 + (j + n - 1) % n] += 0.125 * w;
-                next[1 + (j + 1) % n] += 0.125 * w;
-            }
-        }
-    };
     let angle = |j: usize| TAU * ((j + n - at) % n) as f64 / n as f64;
     let iterate = |start: Vec<f64>, sign: f64| {
         let mut l = start.clone();
         let mut next = vec![0.0; n + 1];
         for _ in 0..400 {
-            step(&l, &mut next);
+            dart_step(n, at, &l, &mut next);
             // Keep the symmetry class and a zero sum, which is no share of eigenvalue 1's
             // eigenvector (rounding would bring them in, and they would grow).
             for j in 0..n {
                 l[1 + j] = 0.5 * (next[1 + j] + sign * next[1 + mirror(j)]);
             }
-            l[0] = 0.0;
-            l[0] = -l.iter().sum::<f64>();
+            l[0] = -l[1..].iter().sum::<f64>();
             let scale = l.iter().fold(0.0f64, |m, x| m.max(x.abs()));
             l.iter_mut().for_each(|x| *x /= scale);
         }
