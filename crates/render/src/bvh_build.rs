@@ -1,7 +1,7 @@
 //! The BVH's build: obvhs's binary tree (PLOC with its "medium" search, then reinsertion),
-//! collapsed into [`WideNode`]s over [`TriangleBlock`]s. The collapse opens, in each node,
-//! the child with the largest surface area until the node is full; a subtree of at most
-//! [`LANES`] triangles becomes one block. Large lists are built in [`WIDTH`] groups, cut
+//! collapsed into [`WideNode`]s over [`TriangleBlock`]s. The collapse chooses which binary
+//! nodes become wide nodes by the surface area heuristic, bottom up (Ylitie, Karras and
+//! Laine 2017); a subtree of at most [`LANES`] triangles becomes one block. Large lists are built in [`WIDTH`] groups, cut
 //! by median splits, under one root: each group's tree is collapsed while the next one's
 //! is built, so PLOC's buffers (about 200 bytes a triangle) hold one group at a time.
 
@@ -216,6 +216,31 @@ pub(crate) fn collapse(bvh2: &Bvh2, positions: &[Vec3], triangles: &[[u32; 3]]) 
 /// for the root), and its depth.
 type Pending = (u32, Option<(u32, usize)>, usize);
 
+/// The surface area heuristic's cost of a ray's test of a wide node's boxes, and of a block's
+/// triangles, per unit of the node's or block's area (the chance that a ray reaches it). The
+/// two tests take about as long; the tree is the same for any block cost from half of this
+/// to twice it (bunny at level 3).
+const NODE_COST: f32 = 1.0;
+const BLOCK_COST: f32 = 1.0;
+
+/// How the collapse makes the subtree of a binary node of more than [`LANES`] triangles
+/// into children of a wide node, after Ylitie, Karras and Laine, "Efficient incoherent ray
+/// traversal on GPUs through compressed wide BVHs" (HPG 2017, §4.1): for each number of
+/// children, the least cost and how it is made. A subtree of at most `LANES` triangles is
+/// always one block.
+#[derive(Clone, Copy, Debug)]
+struct Choice {
+    /// `cost[i]`: the least cost of the subtree as at most `i + 1` children.
+    cost: [f32; WIDTH],
+    /// `via[i] = j`: `cost[i]` is the cost of exactly `j + 1` children (`j = 0`: the node
+    /// itself, made a wide node).
+    via: [u8; WIDTH],
+    /// `split[j] = k`, for `j ≥ 1`: exactly `j + 1` children are at most `k` from the left
+    /// child's subtree and at most `j + 1 − k` from the right child's. `split[0]` is the
+    /// split of the node's own wide node (all [`WIDTH`] lanes).
+    split: [u8; WIDTH],
+}
+
 struct Collapse<'a> {
     bvh2: &'a Bvh2,
     /// The triangle of each of `bvh2`'s primitives.
@@ -224,6 +249,9 @@ struct Collapse<'a> {
     triangles: &'a [[u32; 3]],
     /// Triangles under each binary node.
     count: Vec<u32>,
+    /// Each binary node's index in `choices`, for those of more than [`LANES`] triangles.
+    slot: Vec<u32>,
+    choices: Vec<Choice>,
     tree: &'a mut WideTree,
 }
 
@@ -254,14 +282,74 @@ impl<'a> Collapse<'a> {
                 count[node.first_index as usize] + count[node.first_index as usize + 1]
             };
         }
-        Self {
+        let mut c = Self {
             bvh2,
             ids,
             positions,
             triangles,
             count,
+            slot: vec![u32::MAX; bvh2.nodes.len()],
+            choices: Vec::new(),
             tree,
+        };
+        for &n in order.iter().rev() {
+            if !c.is_blocks(n) {
+                let choice = c.choose(n);
+                c.slot[n as usize] = c.choices.len() as u32;
+                c.choices.push(choice);
+            }
         }
+        c
+    }
+
+    /// Whether binary node `n` becomes a block (or, for a binary leaf of more than
+    /// [`LANES`] triangles, a list of them) rather than a wide node.
+    fn is_blocks(&self, n: u32) -> bool {
+        self.bvh2.nodes[n as usize].is_leaf() || self.count[n as usize] as usize <= LANES
+    }
+
+    /// The least costs of `n`'s subtree as at most 1, 2, … [`WIDTH`] children.
+    fn costs(&self, n: u32) -> [f32; WIDTH] {
+        if self.is_blocks(n) {
+            let blocks = self.count[n as usize].div_ceil(LANES as u32) as f32;
+            return [self.bvh2.nodes[n as usize].aabb().half_area() * BLOCK_COST * blocks; WIDTH];
+        }
+        self.choices[self.slot[n as usize] as usize].cost
+    }
+
+    /// The choice of inner node `n` (of more than [`LANES`] triangles), from its children's.
+    fn choose(&self, n: u32) -> Choice {
+        let node = &self.bvh2.nodes[n as usize];
+        let (cl, cr) = (
+            self.costs(node.first_index),
+            self.costs(node.first_index + 1),
+        );
+        let mut c = Choice {
+            cost: [f32::INFINITY; WIDTH],
+            via: [0; WIDTH],
+            split: [1; WIDTH],
+        };
+        // Exactly `j + 1` children (j ≥ 1): `k` at most from the left, the rest from the right.
+        let mut exactly = [f32::INFINITY; WIDTH];
+        for j in 1..WIDTH {
+            for k in 1..=j {
+                let cost = cl[k - 1] + cr[j - k];
+                if cost < exactly[j] {
+                    exactly[j] = cost;
+                    c.split[j] = k as u8;
+                }
+            }
+        }
+        c.split[0] = c.split[WIDTH - 1];
+        c.cost[0] = node.aabb().half_area() * NODE_COST + exactly[WIDTH - 1];
+        for (i, &e) in exactly.iter().enumerate().skip(1) {
+            (c.cost[i], c.via[i]) = if e < c.cost[i - 1] {
+                (e, i as u8)
+            } else {
+                (c.cost[i - 1], c.via[i - 1])
+            };
+        }
+        c
     }
 
     /// Collapses the binary tree into `tree`, its root at `depth`; returns the root's
@@ -271,10 +359,10 @@ impl<'a> Collapse<'a> {
         let mut todo: Vec<Pending> = vec![(0, None, depth)];
         while let Some((n, parent, depth)) = todo.pop() {
             let node = &self.bvh2.nodes[n as usize];
-            let reference = if self.count[n as usize] as usize <= LANES {
-                self.block_of(n)
-            } else if node.is_leaf() {
+            let reference = if node.is_leaf() && node.prim_count as usize > LANES {
                 self.leaf_list(node.first_index, node.prim_count, depth)
+            } else if self.is_blocks(n) {
+                self.block_of(n)
             } else {
                 let index = self.tree.nodes.len() as u32;
                 self.tree.nodes.push(WideNode::default());
@@ -301,30 +389,38 @@ impl<'a> Collapse<'a> {
         root
     }
 
-    /// The binary nodes that become the wide node of inner node `n`: its children, the one
-    /// with the largest surface area opened while there is room.
+    /// The binary nodes that become the children of the wide node of inner node `n`, as
+    /// its choice says.
     fn open(&self, n: u32) -> ([u32; WIDTH], usize) {
-        let first = self.bvh2.nodes[n as usize].first_index;
         let mut kids = [0u32; WIDTH];
-        (kids[0], kids[1]) = (first, first + 1);
-        let mut len = 2;
-        while len < WIDTH {
-            let mut best: Option<(usize, f32)> = None;
-            for (i, &k) in kids[..len].iter().enumerate() {
-                let node = &self.bvh2.nodes[k as usize];
-                if node.is_leaf() || self.count[k as usize] as usize <= LANES {
-                    continue;
-                }
-                let area = node.aabb().half_area();
-                if best.is_none_or(|(_, a)| area > a) {
-                    best = Some((i, area));
+        let mut len = 0;
+        // (binary node, the split to make: `j` for exactly `j + 1` children).
+        let mut todo = [(0u32, 0usize); WIDTH];
+        todo[0] = (n, 0);
+        let mut top = 1;
+        while top > 0 {
+            top -= 1;
+            let (m, j) = todo[top];
+            let c = &self.choices[self.slot[m as usize] as usize];
+            let k = usize::from(c.split[j]);
+            let total = if m == n { WIDTH } else { j + 1 };
+            let first = self.bvh2.nodes[m as usize].first_index;
+            // The right child's subtree as at most `total − k` children, then the left's
+            // as at most `k`; each is one child unless its choice splits it further.
+            for (child, at_most) in [(first + 1, total - k), (first, k)] {
+                let exactly = if self.is_blocks(child) {
+                    0
+                } else {
+                    usize::from(self.choices[self.slot[child as usize] as usize].via[at_most - 1])
+                };
+                if exactly == 0 {
+                    kids[len] = child;
+                    len += 1;
+                } else {
+                    todo[top] = (child, exactly);
+                    top += 1;
                 }
             }
-            let Some((i, _)) = best else { break };
-            let f = self.bvh2.nodes[kids[i] as usize].first_index;
-            kids[i] = f;
-            kids[len] = f + 1;
-            len += 1;
         }
         (kids, len)
     }
@@ -401,5 +497,97 @@ impl<'a> Collapse<'a> {
             self.tree.nodes[index as usize].set(lane, child, lo, hi);
         }
         index
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A seeded soup of `n` small triangles in the unit cube.
+    fn soup(n: usize) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+        let mut s = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let mut p = Vec::new();
+        for _ in 0..n {
+            let c = Vec3::new(next(), next(), next());
+            for _ in 0..3 {
+                p.push(c + 0.03 * Vec3::new(next() - 0.5, next() - 0.5, next() - 0.5));
+            }
+        }
+        let t = (0..n as u32)
+            .map(|k| [3 * k, 3 * k + 1, 3 * k + 2])
+            .collect();
+        (p, t)
+    }
+
+    fn half_area(lo: Vec3, hi: Vec3) -> f32 {
+        let d = hi - lo;
+        d.x * d.y + d.y * d.z + d.z * d.x
+    }
+
+    /// The surface area heuristic's cost of the subtree `reference` whose box is `lo..hi`,
+    /// as [`Choice`] counts it; and the triangles under it, into `seen`.
+    fn cost(tree: &WideTree, reference: u32, lo: Vec3, hi: Vec3, seen: &mut Vec<u32>) -> f32 {
+        if reference & LEAF != 0 {
+            let block = &tree.blocks[(reference & !LEAF) as usize];
+            let mut ids = block.ids().to_vec();
+            ids.dedup();
+            seen.extend(ids);
+            return half_area(lo, hi) * BLOCK_COST;
+        }
+        let node = &tree.nodes[reference as usize];
+        let mut c = half_area(lo, hi) * NODE_COST;
+        for lane in 0..WIDTH {
+            if node.child[lane] != EMPTY {
+                let (l, h) = node.lane_box(lane);
+                c += cost(tree, node.child[lane], l, h, seen);
+            }
+        }
+        c
+    }
+
+    #[test]
+    fn the_collapse_makes_the_tree_its_choices_cost_and_fills_its_nodes() {
+        let (p, t) = soup(3000);
+        let ids: Vec<u32> = (0..t.len() as u32).collect();
+        let bounds = |i: u32| {
+            let [a, b, c] = t[i as usize].map(|k| Vec3A::from(p[k as usize]));
+            Aabb::new(a.min(b).min(c), a.max(b).max(c))
+        };
+        let mut bvh2 = Bvh2::default();
+        binary_tree(
+            &mut PlocBuilder::new(),
+            &mut bvh2,
+            &ids,
+            &bounds,
+            Quality::Frame,
+        );
+        let mut tree = WideTree::default();
+        let collapse = Collapse::new(&bvh2, &ids, &p, &t, &mut tree);
+        let chosen = collapse.costs(0)[0];
+        tree.root = collapse.run(1);
+        let b = bvh2.nodes[0].aabb();
+        let mut seen = Vec::new();
+        let made = cost(&tree, tree.root, b.min.into(), b.max.into(), &mut seen);
+        assert!(
+            (made - chosen).abs() <= 1e-4 * chosen,
+            "the tree costs {made}, its choices {chosen}"
+        );
+        seen.sort_unstable();
+        assert_eq!(seen, ids, "every triangle in one block");
+        let children: usize = tree
+            .nodes
+            .iter()
+            .map(|n| n.child.iter().filter(|&&c| c != EMPTY).count())
+            .sum();
+        let per_node = children as f64 / tree.nodes.len() as f64;
+        // Opening the largest child while there was room left 4.0 a node on average.
+        assert!(per_node > 5.5, "{per_node:.2} children a node");
     }
 }

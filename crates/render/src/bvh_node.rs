@@ -74,6 +74,19 @@ impl WideNode {
         self.child[lane] = child;
     }
 
+    /// The box of child `lane`.
+    #[cfg(test)]
+    pub(crate) fn lane_box(&self, lane: usize) -> (Vec3, Vec3) {
+        let row = |r: usize| {
+            Vec3::new(
+                self.bounds[r][lane],
+                self.bounds[r + 1][lane],
+                self.bounds[r + 2][lane],
+            )
+        };
+        (row(0), row(3))
+    }
+
     /// Fills the children's order for every octant, once all children are set.
     pub(crate) fn order_children(&mut self) {
         // The centre (times two) of every child; empty lanes sort last.

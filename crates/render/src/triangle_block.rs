@@ -97,6 +97,12 @@ impl TriangleBlock {
         b
     }
 
+    /// Each lane's triangle (lanes past the block's own repeat its last).
+    #[cfg(test)]
+    pub(crate) fn ids(&self) -> &[u32; LANES] {
+        &self.id
+    }
+
     /// The corners of the triangle in `lane`.
     pub(crate) fn corners(&self, lane: usize) -> [Vec3; 3] {
         std::array::from_fn(|k| {
