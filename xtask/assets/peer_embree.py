@@ -3,8 +3,11 @@
 
 Usage: peer_embree.py DIR NAME REPEATS
 Reads DIR/NAME.{vertices,faces,origins,directions}.bin (little-endian float32 / int32, three
-per row), writes DIR/NAME.embree-hits.bin (int32 per ray, -1 for a miss) and prints one JSON
-line: {"build_s": best build + commit, "trace_s": best trace of all rays}.
+per row) and builds the scene REPEATS times, then prints one JSON line: {"build_s": best
+build + commit}. Then, for each line "trace" on standard input, it traces every ray once and
+prints {"trace_s": seconds}, so that the caller can alternate its own traces with Embree's
+on a machine whose load drifts. At the end of input it writes DIR/NAME.embree-hits.bin
+(int32 per ray, -1 for a miss).
 """
 import json
 import sys
@@ -26,7 +29,7 @@ def main():
     faces = load(f"{base}.faces.bin", "<i4")
     origins = np.ascontiguousarray(load(f"{base}.origins.bin", "<f4"))
     directions = np.ascontiguousarray(load(f"{base}.directions.bin", "<f4"))
-    build, trace, hits = [], [], None
+    build, scene = [], None
     for _ in range(repeats):
         t0 = time.perf_counter()
         scene = rtcore_scene.EmbreeScene()
@@ -34,12 +37,17 @@ def main():
         # The first query commits the scene (builds its BVH).
         scene.run(origins[:1], directions[:1])
         build.append(time.perf_counter() - t0)
+    print(json.dumps({"build_s": min(build)}), flush=True)
+    hits = None
+    for line in sys.stdin:
+        if line.strip() != "trace":
+            sys.exit(f"peer_embree.py: unknown request {line.strip()!r}")
         t1 = time.perf_counter()
         hits = scene.run(origins, directions)
-        trace.append(time.perf_counter() - t1)
+        print(json.dumps({"trace_s": time.perf_counter() - t1}), flush=True)
+    if hits is None:
+        hits = scene.run(origins, directions)
     np.asarray(hits, dtype="<i4").tofile(f"{base}.embree-hits.bin")
-    print(json.dumps({"build_s": min(build), "trace_s": min(trace)}))
-
 
 if __name__ == "__main__":
     main()

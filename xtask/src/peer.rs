@@ -2,13 +2,15 @@
 //! rays. For each case it writes a tessellation and one frame's primary rays (pinhole,
 //! 1920×1080, pixel centres) under `target/peer/`, times our BVH build and our closest-hit
 //! search (one thread and two), runs Embree through the `embreex` package in a Python
-//! virtual environment it makes under `target/peer/venv` (numpy and embreex from PyPI), and
+//! virtual environment it makes under `target/peer/venv` (numpy and embreex from PyPI), its
+//! one-thread traces taking turns with ours so that both see the same load, and
 //! reports the ratios, the pixels whose coverage the two disagree on, and the share of
 //! covered pixels where both hit the same triangle.
 
 use std::fmt::Write as _;
+use std::io::{BufRead, BufReader, Write as _};
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::{Command, Stdio};
 use std::time::Instant;
 
 use anyhow::{Context, bail};
@@ -27,6 +29,8 @@ use crate::workspace::{target_dir, workspace_root};
 const EMBREEX: &str = "embreex==4.4.0.post1";
 /// Timed runs per figure; the best is kept (shared machines are noisy).
 const REPEATS: usize = 3;
+/// Our one-thread trace and Embree's, alternated this many times; the best of each is kept.
+const ALTERNATIONS: usize = 5;
 const WIDTH: u32 = 1920;
 const HEIGHT: u32 = 1080;
 
@@ -156,8 +160,12 @@ fn best(mut f: impl FnMut()) -> f64 {
 }
 
 #[derive(serde::Deserialize)]
-struct EmbreeTimes {
+struct EmbreeBuild {
     build_s: f64,
+}
+
+#[derive(serde::Deserialize)]
+struct EmbreeTrace {
     trace_s: f64,
 }
 
@@ -189,42 +197,82 @@ fn measure(case: &Case, dir: &Path, py: &Path) -> anyhow::Result<PeerResult> {
     let mut bvh = None;
     let ours_build = best(|| bvh = Some(Bvh::new(&case.positions, &case.triangles)));
     let bvh = bvh.expect("built");
-    let trace = |threads: usize| -> (f64, Vec<i32>) {
-        let pool = rayon::ThreadPoolBuilder::new()
+    let trace_once = |pool: &rayon::ThreadPool| -> (f64, Vec<i32>) {
+        let t = Instant::now();
+        let hits = pool.install(|| {
+            rays.par_iter()
+                .with_min_len(4096)
+                .map(|&(o, d)| {
+                    bvh.closest_hit(o, d, 0.0, f32::INFINITY)
+                        .map_or(-1, |h| h.triangle as i32)
+                })
+                .collect()
+        });
+        (t.elapsed().as_secs_f64(), hits)
+    };
+    let pool = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
-            .expect("a pool");
-        let mut hits = Vec::new();
-        let t = best(|| {
-            hits = pool.install(|| {
-                rays.par_iter()
-                    .with_min_len(4096)
-                    .map(|&(o, d)| {
-                        bvh.closest_hit(o, d, 0.0, f32::INFINITY)
-                            .map_or(-1, |h| h.triangle as i32)
-                    })
-                    .collect()
-            })
-        });
-        (t, hits)
+            .expect("a pool")
     };
-    let (ours_trace_1, ours) = trace(1);
-    let (ours_trace_2, _) = trace(2);
 
-    let out = Command::new(py)
+    // Embree builds its scene, then traces on request, each of its traces right after one
+    // of ours: the load of a shared machine drifts, and alternating keeps it alike for both.
+    let mut embree = Command::new(py)
         .arg(workspace_root().join("xtask/assets/peer_embree.py"))
         .arg(dir)
         .arg(&stem)
         .arg(REPEATS.to_string())
-        .output()
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
         .context("cannot run the Embree script")?;
+    let mut ask = embree.stdin.take().expect("piped");
+    let mut answers = BufReader::new(embree.stdout.take().expect("piped")).lines();
+    let mut answer = |what: &str| -> anyhow::Result<String> {
+        answers
+            .next()
+            .transpose()?
+            .with_context(|| format!("the Embree script gave no {what}"))
+    };
+    let first = match answer("build time") {
+        Ok(line) => line,
+        Err(e) => {
+            drop(ask);
+            let out = embree.wait_with_output()?;
+            bail!("{e}: {}", String::from_utf8_lossy(&out.stderr));
+        }
+    };
+    let embree_build = serde_json::from_str::<EmbreeBuild>(&first)
+        .context("Embree's build time")?
+        .build_s;
+    let one = pool(1);
+    let (mut ours_trace_1, mut embree_trace) = (f64::INFINITY, f64::INFINITY);
+    let mut ours = Vec::new();
+    for _ in 0..ALTERNATIONS {
+        let (t, hits) = trace_once(&one);
+        ours_trace_1 = ours_trace_1.min(t);
+        ours = hits;
+        writeln!(ask, "trace")?;
+        ask.flush()?;
+        let t: EmbreeTrace =
+            serde_json::from_str(&answer("trace time")?).context("Embree's trace time")?;
+        embree_trace = embree_trace.min(t.trace_s);
+    }
+    drop(ask);
+    let out = embree.wait_with_output()?;
     if !out.status.success() {
         bail!(
             "the Embree script failed: {}",
             String::from_utf8_lossy(&out.stderr)
         );
     }
-    let times: EmbreeTimes = serde_json::from_slice(&out.stdout).context("Embree's times")?;
+    let two = pool(2);
+    let ours_trace_2 = (0..REPEATS)
+        .map(|_| trace_once(&two).0)
+        .fold(f64::INFINITY, f64::min);
     let theirs: Vec<i32> = std::fs::read(file("embree-hits"))?
         .chunks_exact(4)
         .map(|b| i32::from_le_bytes(b.try_into().expect("four bytes")))
@@ -254,8 +302,8 @@ fn measure(case: &Case, dir: &Path, py: &Path) -> anyhow::Result<PeerResult> {
         ours_build,
         ours_trace_1,
         ours_trace_2,
-        embree_build: times.build_s,
-        embree_trace: times.trace_s,
+        embree_build,
+        embree_trace,
         coverage_disagreement: disagree,
         same_triangle: if both.is_empty() {
             1.0
@@ -290,7 +338,7 @@ pub fn markdown(results: &[PeerResult]) -> String {
         );
     }
     s.push_str(&format!(
-        "\nSame triangles and the same {WIDTH}×{HEIGHT} primary rays (pixel centres) for both; best of {REPEATS} runs each. Ours: `subtrace_render::Bvh::new` and `closest_hit`; Embree: {EMBREEX} (`scene.run`, one `rtcIntersect1` per ray, one thread; its build and commit use its own threads). Ratios above 1 favour us.\n"
+        "\nSame triangles and the same {WIDTH}×{HEIGHT} primary rays (pixel centres) for both; our one-thread trace and Embree's alternated {ALTERNATIONS} times (a shared machine's load drifts), builds and two-thread traces {REPEATS} times; the best of each. Ours: `subtrace_render::Bvh::new` and `closest_hit`; Embree: {EMBREEX} (`scene.run`, one `rtcIntersect1` per ray, one thread; its build and commit use its own threads). Ratios above 1 favour us.\n"
     ));
     s
 }
