@@ -237,38 +237,35 @@ fn measure(case: &Case, dir: &Path, py: &Path) -> anyhow::Result<PeerResult> {
             .transpose()?
             .with_context(|| format!("the Embree script gave no {what}"))
     };
-    let first = match answer("build time") {
-        Ok(line) => line,
-        Err(e) => {
-            drop(ask);
-            let out = embree.wait_with_output()?;
-            bail!("{e}: {}", String::from_utf8_lossy(&out.stderr));
-        }
-    };
-    let embree_build = serde_json::from_str::<EmbreeBuild>(&first)
-        .context("Embree's build time")?
-        .build_s;
     let one = pool(1);
-    let (mut ours_trace_1, mut embree_trace) = (f64::INFINITY, f64::INFINITY);
     let mut ours = Vec::new();
-    for _ in 0..ALTERNATIONS {
-        let (t, hits) = trace_once(&one);
-        ours_trace_1 = ours_trace_1.min(t);
-        ours = hits;
-        writeln!(ask, "trace")?;
-        ask.flush()?;
-        let t: EmbreeTrace =
-            serde_json::from_str(&answer("trace time")?).context("Embree's trace time")?;
-        embree_trace = embree_trace.min(t.trace_s);
-    }
+    let talk = (|| -> anyhow::Result<(f64, f64, f64)> {
+        let build: EmbreeBuild =
+            serde_json::from_str(&answer("build time")?).context("Embree's build time")?;
+        let (mut ours_1, mut theirs) = (f64::INFINITY, f64::INFINITY);
+        for _ in 0..ALTERNATIONS {
+            let (t, hits) = trace_once(&one);
+            ours_1 = ours_1.min(t);
+            ours = hits;
+            writeln!(ask, "trace")?;
+            ask.flush()?;
+            let t: EmbreeTrace =
+                serde_json::from_str(&answer("trace time")?).context("Embree's trace time")?;
+            theirs = theirs.min(t.trace_s);
+        }
+        Ok((build.build_s, ours_1, theirs))
+    })();
+    // End of input: the script writes its hits and exits.
     drop(ask);
     let out = embree.wait_with_output()?;
-    if !out.status.success() {
-        bail!(
-            "the Embree script failed: {}",
+    let (embree_build, ours_trace_1, embree_trace) = match talk {
+        Ok(times) if out.status.success() => times,
+        talk => bail!(
+            "the Embree script failed{}: {}",
+            talk.err().map_or(String::new(), |e| format!(" ({e:#})")),
             String::from_utf8_lossy(&out.stderr)
-        );
-    }
+        ),
+    };
     let two = pool(2);
     let ours_trace_2 = (0..REPEATS)
         .map(|_| trace_once(&two).0)

@@ -186,6 +186,7 @@ mod tests {
 
     use super::*;
     use crate::bvh_build::{build_grouped_from, collapse};
+    use crate::test_soup::soup;
 
     /// A row of `n` unit triangles along x, the k-th at x = k.
     fn row(n: u32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
@@ -227,37 +228,6 @@ mod tests {
             }
             assert!(!bvh.any_hit(Vec3::new(0.95, 0.2, 1.0), -Vec3::Z, 0.0, 2.0));
         }
-    }
-
-    /// Positions, triangles over them, and rays `(origin, direction)`.
-    type Soup = (Vec<Vec3>, Vec<[u32; 3]>, Vec<(Vec3, Vec3)>);
-
-    /// A seeded soup of small triangles in the unit cube, and rays through it.
-    fn soup(n: usize) -> Soup {
-        let mut s = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = move || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            (s >> 40) as f32 / (1u64 << 24) as f32
-        };
-        let mut p = Vec::new();
-        for _ in 0..n {
-            let c = Vec3::new(next(), next(), next());
-            for _ in 0..3 {
-                p.push(c + 0.05 * Vec3::new(next() - 0.5, next() - 0.5, next() - 0.5));
-            }
-        }
-        let t = (0..n as u32)
-            .map(|k| [3 * k, 3 * k + 1, 3 * k + 2])
-            .collect();
-        let rays = (0..3000)
-            .map(|_| {
-                let o = Vec3::new(next(), next(), next()) * 3.0 - Vec3::ONE;
-                (o, Vec3::new(next(), next(), next()) - o)
-            })
-            .collect();
-        (p, t, rays)
     }
 
     #[test]

@@ -217,9 +217,8 @@ pub(crate) fn collapse(bvh2: &Bvh2, positions: &[Vec3], triangles: &[[u32; 3]]) 
 type Pending = (u32, Option<(u32, usize)>, usize);
 
 /// The surface area heuristic's cost of a ray's test of a wide node's boxes, and of a block's
-/// triangles, per unit of the node's or block's area (the chance that a ray reaches it). The
-/// two tests take about as long; the tree is the same for any block cost from half of this
-/// to twice it (bunny at level 3).
+/// triangles, per unit of the node's or block's area (the chance that a ray reaches it). A
+/// block cost of a half gave the same tree as this one (bunny at level 3).
 const NODE_COST: f32 = 1.0;
 const BLOCK_COST: f32 = 1.0;
 
@@ -236,8 +235,8 @@ struct Choice {
     /// itself, made a wide node).
     via: [u8; WIDTH],
     /// `split[j] = k`, for `j ≥ 1`: exactly `j + 1` children are at most `k` from the left
-    /// child's subtree and at most `j + 1 − k` from the right child's. `split[0]` is the
-    /// split of the node's own wide node (all [`WIDTH`] lanes).
+    /// child's subtree and at most `j + 1 − k` from the right child's (`j = WIDTH − 1`: the
+    /// lanes of the node's own wide node).
     split: [u8; WIDTH],
 }
 
@@ -263,8 +262,8 @@ impl<'a> Collapse<'a> {
         triangles: &'a [[u32; 3]],
         tree: &'a mut WideTree,
     ) -> Self {
-        let mut count = vec![0u32; bvh2.nodes.len()];
-        // Children come after their parent in a depth-first order: visit it backwards.
+        // Children come after their parent in a depth-first order: visit it backwards, so
+        // that each node's count and choice are made from its children's.
         let mut order = Vec::with_capacity(bvh2.nodes.len());
         let mut todo = vec![0u32];
         while let Some(n) = todo.pop() {
@@ -274,25 +273,23 @@ impl<'a> Collapse<'a> {
                 todo.extend([node.first_index, node.first_index + 1]);
             }
         }
-        for &n in order.iter().rev() {
-            let node = &bvh2.nodes[n as usize];
-            count[n as usize] = if node.is_leaf() {
-                node.prim_count
-            } else {
-                count[node.first_index as usize] + count[node.first_index as usize + 1]
-            };
-        }
         let mut c = Self {
             bvh2,
             ids,
             positions,
             triangles,
-            count,
+            count: vec![0; bvh2.nodes.len()],
             slot: vec![u32::MAX; bvh2.nodes.len()],
             choices: Vec::new(),
             tree,
         };
         for &n in order.iter().rev() {
+            let node = &bvh2.nodes[n as usize];
+            c.count[n as usize] = if node.is_leaf() {
+                node.prim_count
+            } else {
+                c.count[node.first_index as usize] + c.count[node.first_index as usize + 1]
+            };
             if !c.is_blocks(n) {
                 let choice = c.choose(n);
                 c.slot[n as usize] = c.choices.len() as u32;
@@ -340,7 +337,6 @@ impl<'a> Collapse<'a> {
                 }
             }
         }
-        c.split[0] = c.split[WIDTH - 1];
         c.cost[0] = node.aabb().half_area() * NODE_COST + exactly[WIDTH - 1];
         for (i, &e) in exactly.iter().enumerate().skip(1) {
             (c.cost[i], c.via[i]) = if e < c.cost[i - 1] {
@@ -394,20 +390,19 @@ impl<'a> Collapse<'a> {
     fn open(&self, n: u32) -> ([u32; WIDTH], usize) {
         let mut kids = [0u32; WIDTH];
         let mut len = 0;
-        // (binary node, the split to make: `j` for exactly `j + 1` children).
+        // (binary node, the split to make: `j` for exactly `j + 1` children); the node's
+        // own wide node fills every lane.
         let mut todo = [(0u32, 0usize); WIDTH];
-        todo[0] = (n, 0);
+        todo[0] = (n, WIDTH - 1);
         let mut top = 1;
         while top > 0 {
             top -= 1;
             let (m, j) = todo[top];
-            let c = &self.choices[self.slot[m as usize] as usize];
-            let k = usize::from(c.split[j]);
-            let total = if m == n { WIDTH } else { j + 1 };
+            let k = usize::from(self.choices[self.slot[m as usize] as usize].split[j]);
             let first = self.bvh2.nodes[m as usize].first_index;
-            // The right child's subtree as at most `total − k` children, then the left's
+            // The right child's subtree as at most `j + 1 − k` children, then the left's
             // as at most `k`; each is one child unless its choice splits it further.
-            for (child, at_most) in [(first + 1, total - k), (first, k)] {
+            for (child, at_most) in [(first + 1, j + 1 - k), (first, k)] {
                 let exactly = if self.is_blocks(child) {
                     0
                 } else {
@@ -503,28 +498,7 @@ impl<'a> Collapse<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// A seeded soup of `n` small triangles in the unit cube.
-    fn soup(n: usize) -> (Vec<Vec3>, Vec<[u32; 3]>) {
-        let mut s = 0x2545_f491_4f6c_dd1du64;
-        let mut next = move || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            (s >> 40) as f32 / (1u64 << 24) as f32
-        };
-        let mut p = Vec::new();
-        for _ in 0..n {
-            let c = Vec3::new(next(), next(), next());
-            for _ in 0..3 {
-                p.push(c + 0.03 * Vec3::new(next() - 0.5, next() - 0.5, next() - 0.5));
-            }
-        }
-        let t = (0..n as u32)
-            .map(|k| [3 * k, 3 * k + 1, 3 * k + 2])
-            .collect();
-        (p, t)
-    }
+    use crate::test_soup::soup;
 
     fn half_area(lo: Vec3, hi: Vec3) -> f32 {
         let d = hi - lo;
@@ -554,7 +528,7 @@ mod tests {
 
     #[test]
     fn the_collapse_makes_the_tree_its_choices_cost_and_fills_its_nodes() {
-        let (p, t) = soup(3000);
+        let (p, t, _) = soup(3000);
         let ids: Vec<u32> = (0..t.len() as u32).collect();
         let bounds = |i: u32| {
             let [a, b, c] = t[i as usize].map(|k| Vec3A::from(p[k as usize]));

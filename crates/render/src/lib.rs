@@ -16,6 +16,7 @@
 //! | `bvh_build` | the build: obvhs's binary tree collapsed into wide nodes over triangle blocks |
 //! | `bvh_node` | the wide node and the conservative slab test on all its children at once |
 //! | `triangle_block` | four triangles laid out for the watertight test on all four at once |
+//! | `test_soup` | (tests only) a seeded soup of triangles and rays for the BVH's tests |
 //! | [`camera`] | [`Camera`]: pinhole and orthographic, pixel samples, the [`subtrace_subdiv::View`] it is |
 //! | [`occlusion`] | [`DepthBounds`]: per pixel, how far the final image's first surface can lie, for visibility culling |
 //! | [`world`] | [`World`], [`RenderMesh`], [`Material`], [`Light`] |
@@ -45,6 +46,8 @@ pub mod film;
 pub mod integrator;
 pub mod occlusion;
 pub mod shading;
+#[cfg(test)]
+mod test_soup;
 pub mod traced;
 pub mod triangle;
 mod triangle_block;
