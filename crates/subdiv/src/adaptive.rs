@@ -130,7 +130,7 @@ mod secs {
 /// Adaptive refinement of one mesh under one scheme.
 #[derive(Debug)]
 pub struct AdaptiveRefiner {
-    growth: Growth,
+    pub(crate) growth: Growth,
     /// Whether the base mesh is closed (back-face culling applies only then).
     closed: bool,
     options: AdaptiveOptions,

@@ -4,7 +4,9 @@
 //! triangle sharing a vertex with it exists at its level; where one is missing, the coarser
 //! leaf that holds it is split first, recursively.
 
-use crate::fan::Fan;
+use rayon::prelude::*;
+
+use crate::fan::{Fan, Patch};
 use crate::hierarchy::{Hierarchy, NONE};
 use crate::split::Growth;
 
@@ -60,6 +62,37 @@ pub(crate) fn missing_for(h: &Hierarchy, t: u32, out: &mut Vec<u32>, fan: &mut F
     out.dedup();
 }
 
+/// The triangles of a leaf's three corner fans at its level, in fan order (with repeats:
+/// neighbours of two corners are listed by both), for gathering its local area `D(t)`.
+#[derive(Clone, Copy, Debug)]
+struct Area {
+    len: u8,
+    tris: [u32; Area::MAX],
+}
+
+impl Area {
+    /// The most triangles an area holds (three fans of valence 10).
+    const MAX: usize = 30;
+
+    /// The triangles of `fans`, or `None` if they hold more than [`Area::MAX`].
+    fn of(fans: &[Fan; 3]) -> Option<Self> {
+        let mut area = Area {
+            len: 0,
+            tris: [0; Area::MAX],
+        };
+        let mut slots = area.tris.iter_mut();
+        for &(u, _) in fans.iter().flat_map(|f| &f.tris) {
+            *slots.next()? = u;
+            area.len += 1;
+        }
+        Some(area)
+    }
+
+    fn tris(&self) -> &[u32] {
+        &self.tris[..usize::from(self.len)]
+    }
+}
+
 impl Growth {
     /// Makes every triangle that shares a vertex with `t` exist at `t`'s level by splitting,
     /// recursively and coarsest first, the leaves the existence rule names (the closure,
@@ -100,24 +133,47 @@ impl Growth {
     ) -> (LocalAreaCounts, bool) {
         let mut counts = LocalAreaCounts::default();
         let mut q: Vec<u32> = Vec::new();
-        for &t in selected {
-            // Make D(t) exist, then gather its leaves from t's fans.
-            if self.ensure_fans(t, &mut counts.closure) {
-                self.unmark(&q);
-                return (counts, true);
+        // Work ahead in parallel only where another thread can share it: on one, gathering
+        // a leaf's fans just before its split finds them in cache, and is faster.
+        let ahead = if rayon::current_num_threads() > 1 {
+            self.prepare_chunk
+        } else {
+            0
+        };
+        let chunk_of = |n: usize| if ahead > 0 { ahead } else { n.max(1) };
+        let mut areas = Vec::new();
+        for chunk in selected.chunks(chunk_of(selected.len())) {
+            if ahead > 0 {
+                self.prepare_areas(chunk, &mut areas);
             }
-            if !local_areas {
-                // Its children's fans are made by the closure if one of them is selected.
-                self.hierarchy.tris[t as usize].marked = true;
-                q.push(t);
-                continue;
-            }
-            for fan in &self.splitter.patch.fans {
-                for &(u, _) in &fan.tris {
-                    let tri = &mut self.hierarchy.tris[u as usize];
+            for (k, &t) in chunk.iter().enumerate() {
+                // Make D(t) exist, then gather its leaves from t's fans (the fans' triangles
+                // as listed ahead if they were complete then, as they are now otherwise).
+                let listed = areas.get(k).and_then(Option::as_ref);
+                if listed.is_none() && self.ensure_fans(t, &mut counts.closure) {
+                    self.unmark(&q);
+                    return (counts, true);
+                }
+                if !local_areas {
+                    // Its children's fans are made by the closure if one of them is selected.
+                    self.hierarchy.tris[t as usize].marked = true;
+                    q.push(t);
+                    continue;
+                }
+                let tris = &mut self.hierarchy.tris;
+                let mut add = |u: u32| {
+                    let tri = &mut tris[u as usize];
                     if !tri.marked && tri.is_leaf() {
                         tri.marked = true;
                         q.push(u);
+                    }
+                };
+                match listed {
+                    Some(area) => area.tris().iter().for_each(|&u| add(u)),
+                    None => {
+                        for fan in &self.splitter.patch.fans {
+                            fan.tris.iter().for_each(|&(u, _)| add(u));
+                        }
                     }
                 }
             }
@@ -125,19 +181,156 @@ impl Growth {
         // Q is in a deterministic order (selected leaves in order, their fans in order).
         self.unmark(&q);
         counts.split = q.len();
-        for &u in &q {
-            if self.hierarchy.tris[u as usize].is_leaf()
-                && (self.ensure_fans(u, &mut counts.closure) || self.split_gathered(u))
-            {
-                return (counts, true);
+        // In Q's order, each leaf split with its points made ahead, in parallel, a chunk at
+        // a time; where they were not made (its fans incomplete then), its closure and split
+        // as they come.
+        let mut points = Vec::new();
+        for chunk in q.chunks(chunk_of(q.len())) {
+            if ahead > 0 {
+                self.prepare(chunk, &mut points);
+            }
+            for (k, &u) in chunk.iter().enumerate() {
+                if !self.hierarchy.tris[u as usize].is_leaf() {
+                    continue;
+                }
+                let stopped = match points.get(k) {
+                    Some(Some(p)) => self.split_with(u, p),
+                    _ => self.ensure_fans(u, &mut counts.closure) || self.split_gathered(u),
+                };
+                if stopped {
+                    return (counts, true);
+                }
             }
         }
         (counts, false)
+    }
+
+    /// The triangles of the fans of `chunk`'s leaves, listed in parallel from the hierarchy
+    /// as it is now: `None` where a fan is incomplete (the closure must split others first)
+    /// or holds more than [`Area::MAX`] triangles. Complete fans are what they will be when
+    /// the leaf's turn comes; which of their triangles are leaves then is asked then.
+    fn prepare_areas(&self, chunk: &[u32], out: &mut Vec<Option<Area>>) {
+        let h = &self.hierarchy;
+        chunk
+            .par_iter()
+            .map_init(Patch::default, |patch, &t| {
+                if !patch.gather(h, t) {
+                    return None;
+                }
+                Area::of(&patch.fans)
+            })
+            .collect_into_vec(out);
     }
 
     fn unmark(&mut self, q: &[u32]) {
         for &u in q {
             self.hierarchy.tris[u as usize].marked = false;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::DVec3;
+    use subtrace_fixtures as fx;
+    use subtrace_mesh::{BuildOptions, HalfEdgeMesh};
+
+    use crate::bounds::BoundingVolume;
+    use crate::{AdaptiveOptions, AdaptiveRefiner, Creases, RaySet, Scheme, View};
+
+    /// Rays that hit a pseudo-random two thirds of the volumes they are asked about (by a
+    /// hash of the volume's box): a selection far from nested, which needs the closure.
+    #[derive(Clone, Copy)]
+    struct Speckle;
+
+    impl RaySet for Speckle {
+        fn restrict(&self, volume: &BoundingVolume) -> Option<Self> {
+            let bits = volume.min.x.to_bits() ^ volume.max.y.to_bits().rotate_left(17);
+            (bits.wrapping_mul(0x9E37_79B9_7F4A_7C15) % 3 != 0).then_some(Speckle)
+        }
+    }
+
+    /// [`Speckle`] from `eye`, at `ε_d` = `epsilon`.
+    struct SpeckleView {
+        eye: DVec3,
+        epsilon: f64,
+    }
+
+    impl View for SpeckleView {
+        type Rays = Speckle;
+        fn eye(&self) -> DVec3 {
+            self.eye
+        }
+        fn angular_resolution(&self) -> f64 {
+            self.epsilon
+        }
+        fn rays(&self) -> Speckle {
+            Speckle
+        }
+    }
+
+    #[test]
+    fn leaves_prepared_ahead_in_chunks_of_three_split_as_one_at_a_time() {
+        // With chunks of three, most neighbours of a leaf are in another chunk (split
+        // already, or not yet) or earlier in its own: every case of which edge points a
+        // prepared split must make. An eye near the surface refines to mixed levels, so
+        // the closure splits coarser leaves between prepared ones. Two threads, or nothing
+        // is prepared ahead.
+        let soups = [
+            ("torus", fx::perturbed(fx::torus(12, 8), 7, 0.1)),
+            ("grid", fx::perturbed(fx::grid(6, 6), 8, 0.1)),
+        ];
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
+        let mut closures = 0;
+        for (name, soup) in soups {
+            let (mesh, _) =
+                HalfEdgeMesh::build(&soup.positions, &soup.triangles, &BuildOptions::default())
+                    .unwrap();
+            for (scheme, local_areas) in [
+                (Scheme::Loop, true),
+                (Scheme::Loop, false),
+                (Scheme::Butterfly, true),
+                (Scheme::Butterfly, false),
+            ] {
+                let run = |chunk| {
+                    pool.install(|| {
+                        let options = AdaptiveOptions {
+                            max_level: 5,
+                            local_areas,
+                            ..AdaptiveOptions::default()
+                        };
+                        let mut r = AdaptiveRefiner::new(&mesh, scheme, &Creases::none(), options);
+                        r.growth.prepare_chunk = chunk;
+                        let stats = r.refine(&SpeckleView {
+                            eye: DVec3::from(soup.positions[0]) + DVec3::splat(0.05),
+                            epsilon: 0.05,
+                        });
+                        let h = r.hierarchy();
+                        h.validate().unwrap();
+                        let closure: usize = stats.iterations.iter().map(|i| i.closure).sum();
+                        let levels: std::collections::BTreeSet<u8> =
+                            h.leaves().map(|(_, t)| t.level()).collect();
+                        let made = (h.tris.clone(), h.level_vertices.clone(), h.vertices.clone());
+                        (made, closure, levels.len())
+                    })
+                };
+                let (serial, closure, levels) = run(0);
+                let (prepared, ..) = run(3);
+                assert!(
+                    serial == prepared,
+                    "{name} {scheme:?}: the hierarchies differ"
+                );
+                assert!(
+                    serial.0.len() > 3_000 && levels >= 3,
+                    "{name} {scheme:?}: {} triangles, {levels} levels",
+                    serial.0.len()
+                );
+                closures += closure;
+            }
+        }
+        assert!(closures > 100, "{closures} closure splits in all");
     }
 }

@@ -4,6 +4,8 @@
 //! position and normal), its four children in the canonical layout, and their links.
 
 use glam::DVec3;
+use rayon::prelude::*;
+use rustc_hash::FxHashMap;
 
 use crate::fan::{FanVertex, Patch, PatchEdge};
 use crate::hierarchy::{Hierarchy, LevelVertex, NONE, Sides, Tri, Vertex};
@@ -25,7 +27,16 @@ pub(crate) struct Growth {
     pub(crate) max_triangles: usize,
     /// The buffers of one split.
     pub(crate) splitter: Splitter,
+    /// How many leaves (of the selection, then of `Q`) have their fans read and their
+    /// points made ahead, in parallel, at a time ([`Growth::prepare`]) when the pool has
+    /// more than one thread; 0: never, each leaf's in its split, one at a time.
+    pub(crate) prepare_chunk: usize,
 }
+
+/// The default [`Growth::prepare_chunk`]: large enough that a chunk keeps both threads busy
+/// (256 left them idle for rayon's overhead), small enough that its points (about 0.5 kB a
+/// leaf) take 2 MB.
+pub(crate) const PREPARE_CHUNK: usize = 4096;
 
 impl Growth {
     /// Every triangle of `hierarchy` is a fresh leaf.
@@ -37,6 +48,7 @@ impl Growth {
             leaves: n,
             max_triangles,
             splitter: Splitter::default(),
+            prepare_chunk: PREPARE_CHUNK,
         }
     }
 
@@ -47,6 +59,50 @@ impl Growth {
             return true;
         }
         self.splitter.split(&mut self.hierarchy, t);
+        self.grown(t)
+    }
+
+    /// Splits leaf `t` with its points made beforehand ([`Splitter::split_with`]). Returns `true` (and splits nothing) if the split would
+    /// take the leaves beyond `max_triangles`.
+    pub(crate) fn split_with(&mut self, t: u32, points: &NextLevel) -> bool {
+        if self.leaves + 3 > self.max_triangles {
+            return true;
+        }
+        self.splitter.split_with(&mut self.hierarchy, t, points);
+        self.grown(t)
+    }
+
+    /// The points of the splits of `chunk`'s leaves, made in parallel from the hierarchy as
+    /// it is now, for [`Growth::split_with`] in `chunk`'s order: `None` for a triangle that
+    /// is no leaf or whose fans are incomplete (its closure must split others first). A
+    /// leaf's fans, once complete, are what they will be when its turn comes (splits only
+    /// add finer triangles), so the points are those its serial split would make. The
+    /// limits are made for the edges whose neighbour is unsplit and is not a leaf of
+    /// `chunk` before it (that one's split will make the shared edge point).
+    pub(crate) fn prepare(&self, chunk: &[u32], out: &mut Vec<Option<NextLevel>>) {
+        let h = &self.hierarchy;
+        let order: FxHashMap<u32, usize> = chunk.iter().enumerate().map(|(i, &u)| (u, i)).collect();
+        chunk
+            .par_iter()
+            .enumerate()
+            .map_init(Splitter::default, |s, (i, &u)| {
+                let tri = &h.tris[u as usize];
+                if !tri.is_leaf() || !s.patch.gather(h, u) {
+                    return None;
+                }
+                let need = std::array::from_fn(|j| match tri.neighbour(j) {
+                    None => true,
+                    Some((n, _)) => {
+                        h.tris[n as usize].is_leaf() && order.get(&n).is_none_or(|&p| p > i)
+                    }
+                });
+                Some(s.points(h, tri, need))
+            })
+            .collect_into_vec(out);
+    }
+
+    /// Counts the children of `t`, just split, as fresh leaves.
+    fn grown(&mut self, t: u32) -> bool {
         let c = self.hierarchy.tris[t as usize].child;
         self.fresh.extend(c..c + 4);
         self.leaves += 3;
@@ -67,21 +123,55 @@ impl Splitter {
     /// The 1-to-4 split of leaf `t`, whose complete fans `self.patch` holds.
     pub(crate) fn split(&mut self, h: &mut Hierarchy, t: u32) {
         let tri = h.tris[t as usize];
-        debug_assert!(tri.is_leaf());
         debug_assert!(
             self.patch.fans[0].center == tri.v[0] && self.patch.fans[2].center == tri.v[2]
         );
+        let need = std::array::from_fn(|j| h.shared_midpoint(t, j).is_none());
+        let points = self.points(h, &tri, need);
+        self.split_with(h, t, &points);
+    }
+
+    /// The level-`k + 1` points of leaf `tri`'s split, from its fans in `self.patch` alone
+    /// (so they can be made before the split, in parallel with others): the vertex points
+    /// of its corners, the edge points of its edges, and the limits (and crease sides) of
+    /// the edge points in `need`. The butterfly's edge points are made for `need` only,
+    /// each its own limit with a zero normal (its normals come from the tessellation).
+    pub(crate) fn points(&mut self, h: &Hierarchy, tri: &Tri, need: [bool; 3]) -> NextLevel {
+        match h.scheme {
+            Scheme::Loop => NextLevel::of(h, tri, &self.patch.fans, need, &mut self.scratch),
+            Scheme::Butterfly => {
+                let mut out = NextLevel::default();
+                for (i, fan) in self.patch.fans.iter().enumerate() {
+                    let n = FanVertex { h, fan };
+                    out.corners[i] = stencil::vertex_point(h.scheme, &n, &mut self.scratch);
+                }
+                let Patch { fans, masks, .. } = &mut self.patch;
+                for j in (0..3).filter(|&j| need[j]) {
+                    let pos =
+                        stencil::edge_point(h.scheme, &PatchEdge::new(h, tri, fans, j), masks);
+                    out.edges[j] = pos;
+                    out.limits[j] = Some((pos, DVec3::ZERO));
+                }
+                out
+            }
+        }
+    }
+
+    /// The 1-to-4 split of leaf `t` with its level-`k + 1` points `points` (made by
+    /// [`Splitter::points`], perhaps before other splits), which must have the limits of
+    /// every edge point it makes: those of the edges whose neighbour is not split.
+    pub(crate) fn split_with(&mut self, h: &mut Hierarchy, t: u32, points: &NextLevel) {
+        let tri = h.tris[t as usize];
+        debug_assert!(tri.is_leaf());
         let shared: [Option<u32>; 3] = std::array::from_fn(|j| h.shared_midpoint(t, j));
-        // Loop: every new point of the split, and the limits of the new edge points, made
-        // once from the fans.
-        let next = (h.scheme == Scheme::Loop).then(|| {
-            let need = shared.map(|m| m.is_none());
-            NextLevel::of(h, &tri, &self.patch.fans, need, &mut self.scratch)
-        });
-        let up = std::array::from_fn(|i| self.corner(h, &tri, i, next.as_ref()));
+        debug_assert!(
+            (0..3).all(|j| shared[j].is_some() || points.limits[j].is_some()),
+            "points made ahead lack the limit of a new edge point"
+        );
+        let up = std::array::from_fn(|i| Self::corner(h, &tri, i, points));
         let mid = std::array::from_fn(|j| match shared[j] {
             Some(m) => m,
-            None => self.edge(h, &tri, j, next.as_ref()),
+            None => Self::edge(h, &tri, j, points),
         });
         let first = h.tris.len() as u32;
         let child = |v: [u32; 3]| Tri {
@@ -108,23 +198,16 @@ impl Splitter {
     }
 
     /// The level vertex one level finer of corner `i` of `tri`: its vertex point (from
-    /// `next` for Loop), made now unless a neighbour's split made it.
-    fn corner(&mut self, h: &mut Hierarchy, tri: &Tri, i: usize, next: Option<&NextLevel>) -> u32 {
+    /// `points`), made now unless a neighbour's split made it.
+    fn corner(h: &mut Hierarchy, tri: &Tri, i: usize, points: &NextLevel) -> u32 {
         let lv = tri.v[i];
         if let Some(u) = h.up(lv) {
             return u;
         }
-        let pos = match next {
-            Some(n) => n.corners[i],
-            None => {
-                let fan = &self.patch.fans[i];
-                stencil::vertex_point(h.scheme, &FanVertex { h, fan }, &mut self.scratch)
-            }
-        };
         let vertex = h.level_vertices[lv as usize].vertex;
         let id = h.level_vertices.len() as u32;
         h.level_vertices.push(LevelVertex {
-            pos,
+            pos: points.corners[i],
             vertex,
             up: NONE,
         });
@@ -133,9 +216,9 @@ impl Splitter {
     }
 
     /// The new edge point of edge `j` of leaf `tri` (no split neighbour made it), with its
-    /// limit position and normal (from `next` for Loop, with its sides' normals on a tagged
-    /// crease).
-    fn edge(&mut self, h: &mut Hierarchy, tri: &Tri, j: usize, next: Option<&NextLevel>) -> u32 {
+    /// limit position and normal from `points` (and, for Loop, its sides' normals on a
+    /// tagged crease).
+    fn edge(h: &mut Hierarchy, tri: &Tri, j: usize, points: &NextLevel) -> u32 {
         let vertex = h.vertices.len() as u32;
         // On a tagged crease inside the mesh, the edge point has a side in each base
         // triangle beside it.
@@ -143,23 +226,11 @@ impl Splitter {
             .then(|| tri.neighbour(j))
             .flatten()
             .map(|(n, _)| h.tris[n as usize].base);
-        let (pos, limit, normal) = match next {
-            Some(n) => {
-                let (limit, normal) = n.limits[j].expect("the limits of every new edge point");
-                (n.edges[j], limit, normal)
-            }
-            None => {
-                let Patch { fans, masks, .. } = &mut self.patch;
-                let pos = stencil::edge_point(h.scheme, &PatchEdge::new(h, tri, fans, j), masks);
-                // The butterfly interpolates; its normals come from the tessellation.
-                (pos, pos, DVec3::ZERO)
-            }
-        };
+        let pos = points.edges[j];
+        let (limit, normal) = points.limits[j].expect("the limits of every new edge point");
         if let Some(other) = other_base {
             // Loop's sides' normals; the butterfly's tessellation averages each side's faces.
-            let normals = next
-                .and_then(|n| n.sides[j])
-                .map_or_else(Vec::new, Vec::from);
+            let normals = points.sides[j].map_or_else(Vec::new, Vec::from);
             let of_base = vec![(tri.base, 0), (other, 1)];
             h.sides.insert(vertex, Sides { of_base, normals });
         }

@@ -533,23 +533,48 @@ fn random_splits_need_the_closure_and_it_keeps_every_invariant() {
 
 #[test]
 fn the_same_output_for_one_and_two_threads() {
-    let mesh = load("bunny");
-    let view = random_view(&mesh, 3, 160);
-    let run = |threads| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap()
-            .install(|| {
-                let mut r = refiner(&mesh, Scheme::Loop, AdaptiveOptions::default().max_level);
-                let stats = r.refine(&&view);
-                (stats.iterations, r.tessellate())
-            })
-    };
-    let (a, b) = (run(1), run(2));
-    assert_eq!(a.0, b.0);
-    assert_eq!(a.1, b.1);
-    assert!(a.1.triangles.len() > 10_000);
+    // On one thread each leaf is split as it comes; on two its fans are read and its points
+    // made ahead, in parallel, for chunks of leaves. Both must make the same hierarchy, so
+    // the same tessellation, vertex for vertex and bit for bit: with Loop and the
+    // butterfly, on a closed mesh and one with boundaries, with tagged creases (the sides
+    // of their edge points) and without, with local areas and without (the closure alone).
+    let cases = [
+        ("bunny", Scheme::Loop, None, true),
+        ("bunny", Scheme::Butterfly, None, true),
+        ("mech-holes-shark", Scheme::Loop, Some(40.0), true),
+        ("mech-holes-shark", Scheme::Butterfly, Some(40.0), false),
+        ("fandisk", Scheme::Loop, Some(40.0), false),
+    ];
+    for (name, scheme, crease_angle, local_areas) in cases {
+        let mesh = load(name);
+        let creases =
+            crease_angle.map_or_else(Creases::none, |a| Creases::by_dihedral_angle(&mesh, a));
+        let view = random_view(&mesh, 3, 160);
+        let run = |threads| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| {
+                    let options = AdaptiveOptions {
+                        local_areas,
+                        ..AdaptiveOptions::default()
+                    };
+                    let mut r = AdaptiveRefiner::new(&mesh, scheme, &creases, options);
+                    let stats = r.refine(&&view);
+                    r.hierarchy().validate().unwrap();
+                    (stats.iterations, r.tessellate())
+                })
+        };
+        let (a, b) = (run(1), run(2));
+        assert_eq!(a.0, b.0, "{name} {scheme:?}: the passes");
+        assert_eq!(a.1, b.1, "{name} {scheme:?}: the tessellation");
+        assert!(
+            a.1.triangles.len() > 10_000,
+            "{name} {scheme:?}: {} triangles",
+            a.1.triangles.len()
+        );
+    }
 }
 
 #[test]
