@@ -246,7 +246,7 @@ mod tests {
     impl RaySet for Speckle {
         fn restrict(&self, volume: &BoundingVolume) -> Option<Self> {
             let bits = volume.min.x.to_bits() ^ volume.max.y.to_bits().rotate_left(17);
-            (bits.wrapping_mul(0x9E37_79B9_7F4A_7C15) % 3 != 0).then_some(Speckle)
+            (!bits.wrapping_mul(0x9E37_79B9_7F4A_7C15).is_multiple_of(3)).then_some(Speckle)
         }
     }
 
