@@ -537,15 +537,24 @@ fn the_same_output_for_one_and_two_threads() {
     // made ahead, in parallel, for chunks of leaves. Both must make the same hierarchy, so
     // the same tessellation, vertex for vertex and bit for bit: with Loop and the
     // butterfly, on a closed mesh and one with boundaries, with tagged creases (the sides
-    // of their edge points) and without, with local areas and without (the closure alone).
+    // of their edge points) and without, with local areas and without (the closure alone),
+    // and stopped by the triangle budget in the middle of a pass.
+    let all = AdaptiveOptions::default().max_triangles;
     let cases = [
-        ("bunny", Scheme::Loop, None, true),
-        ("bunny", Scheme::Butterfly, None, true),
-        ("mech-holes-shark", Scheme::Loop, Some(40.0), true),
-        ("mech-holes-shark", Scheme::Butterfly, Some(40.0), false),
-        ("fandisk", Scheme::Loop, Some(40.0), false),
+        ("bunny", Scheme::Loop, None, true, all),
+        ("bunny", Scheme::Loop, None, true, 30_001),
+        ("bunny", Scheme::Butterfly, None, true, all),
+        ("mech-holes-shark", Scheme::Loop, Some(40.0), true, all),
+        (
+            "mech-holes-shark",
+            Scheme::Butterfly,
+            Some(40.0),
+            false,
+            all,
+        ),
+        ("fandisk", Scheme::Loop, Some(40.0), false, all),
     ];
-    for (name, scheme, crease_angle, local_areas) in cases {
+    for (name, scheme, crease_angle, local_areas, max_triangles) in cases {
         let mesh = load(name);
         let creases =
             crease_angle.map_or_else(Creases::none, |a| Creases::by_dihedral_angle(&mesh, a));
@@ -558,11 +567,19 @@ fn the_same_output_for_one_and_two_threads() {
                 .install(|| {
                     let options = AdaptiveOptions {
                         local_areas,
+                        max_triangles,
                         ..AdaptiveOptions::default()
                     };
                     let mut r = AdaptiveRefiner::new(&mesh, scheme, &creases, options);
                     let stats = r.refine(&&view);
                     r.hierarchy().validate().unwrap();
+                    let stopped = stats.stop == StopReason::MaxTriangles;
+                    assert_eq!(
+                        stopped,
+                        max_triangles < all,
+                        "{name} {scheme:?}: {:?}",
+                        stats.stop
+                    );
                     (stats.iterations, r.tessellate())
                 })
         };
