@@ -414,9 +414,11 @@ impl<R: RaySet> Predicate<R> {
         }
         let rays = &self.rays;
         let criterion = &self.criterion;
-        // Only the leaves some ray reaches are kept.
-        let evaluated: Vec<(u32, R)> = big
-            .par_iter()
+        // Only the leaves some ray reaches are kept: each one's ray subset, beside it in
+        // `big` (collected to its exact length at once: growing per thread cost 5 % of a
+        // large render, most of it the kernel's zeroing of the fresh pages).
+        let mut evaluated: Vec<Option<R>> = Vec::new();
+        big.par_iter()
             .map_init(
                 || (Patch::default(), Vec::new()),
                 |(patch, scratch), &t| {
@@ -477,20 +479,22 @@ impl<R: RaySet> Predicate<R> {
                             {
                                 return None;
                             }
-                            return Some((t, sub));
+                            return Some(sub);
                         }
                     }
-                    parent_rays.restrict(&volume).map(|sub| (t, sub))
+                    parent_rays.restrict(&volume)
                 },
             )
-            .flatten()
-            .collect();
-        drop(big);
+            .collect_into_vec(&mut evaluated);
         // Only the selected leaves' subsets are needed again (by their children); the
         // others are recomputed from the root if a leaf is split later.
         self.rays.subsets.clear();
+        self.rays
+            .subsets
+            .reserve(evaluated.iter().flatten().count());
         let mut out = Selection::default();
-        for (t, sub) in evaluated {
+        for (&t, sub) in big.iter().zip(evaluated) {
+            let Some(sub) = sub else { continue };
             if h.tris[t as usize].level < max_level {
                 out.selected.push(t);
                 self.rays.subsets.insert(t, Some(sub));
