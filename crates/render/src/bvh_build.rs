@@ -12,7 +12,7 @@ use obvhs::bvh2::reinsertion::ReinsertionOptimizer;
 use obvhs::ploc::{PlocBuilder, PlocSearchDistance, SortPrecision};
 use rayon::prelude::*;
 
-use crate::bvh_node::{EMPTY, LEAF, WIDTH, WideNode};
+use crate::bvh_node::{LEAF, WIDTH, WideNode};
 use crate::triangle_block::{LANES, TriangleBlock};
 
 /// The collapsed tree.
@@ -92,19 +92,19 @@ pub(crate) fn build_grouped_from(
                     })
                 },
                 || {
+                    // Straight into the tree's reserved space: a tree of its own per group
+                    // grew by doubling and was then copied over.
                     built.take().map(|(lane, bvh2)| {
-                        let mut sub = WideTree::default();
                         let root =
-                            Collapse::new(&bvh2, &groups[lane], positions, triangles, &mut sub)
+                            Collapse::new(&bvh2, &groups[lane], positions, triangles, &mut tree)
                                 .run(2);
                         let b = bvh2.nodes[0].aabb();
-                        (lane, sub, root, Vec3::from(b.min), Vec3::from(b.max))
+                        (lane, root, Vec3::from(b.min), Vec3::from(b.max))
                     })
                 },
             );
-            if let Some((lane, sub, root, lo, hi)) = collapsed {
-                let child = tree.append(sub, root);
-                top.set(lane, child, lo, hi);
+            if let Some((lane, root, lo, hi)) = collapsed {
+                top.set(lane, root, lo, hi);
             }
             built = made;
         }
@@ -121,24 +121,6 @@ impl WideTree {
     /// complete.
     fn order_children(&mut self) {
         self.nodes.par_iter_mut().for_each(WideNode::order_children);
-    }
-
-    /// Moves `sub`'s nodes and blocks to the end of this tree's; returns the reference
-    /// `root` (of `sub`) becomes.
-    fn append(&mut self, sub: WideTree, root: u32) -> u32 {
-        let (nodes, blocks) = (self.nodes.len() as u32, self.blocks.len() as u32);
-        let moved = |r: u32| match r {
-            EMPTY => EMPTY,
-            r if r & LEAF != 0 => LEAF | ((r & !LEAF) + blocks),
-            r => r + nodes,
-        };
-        self.nodes.extend(sub.nodes.into_iter().map(|mut n| {
-            n.child = n.child.map(moved);
-            n
-        }));
-        self.blocks.extend(sub.blocks);
-        self.depth = self.depth.max(sub.depth);
-        moved(root)
     }
 }
 
@@ -498,6 +480,7 @@ impl<'a> Collapse<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::bvh_node::EMPTY;
     use crate::test_soup::soup;
 
     fn half_area(lo: Vec3, hi: Vec3) -> f32 {
