@@ -61,7 +61,9 @@ pub(crate) fn build_grouped_from(
     quality: Quality,
 ) -> WideTree {
     let mut tree = WideTree {
-        nodes: Vec::with_capacity(triangles.len() / (2 * WIDTH)),
+        // The collapse makes one node per 15.3–15.4 triangles (bunny level 3, `default` at
+        // 1080p): a sixteenth was just short, and the last push copied them all.
+        nodes: Vec::with_capacity(triangles.len() / 12),
         blocks: Vec::with_capacity(triangles.len().div_ceil(LANES) * 4 / 3),
         root: 0,
         depth: 0,
@@ -262,7 +264,9 @@ impl<'a> Collapse<'a> {
             triangles,
             count: vec![0; bvh2.nodes.len()],
             slot: vec![u32::MAX; bvh2.nodes.len()],
-            choices: Vec::new(),
+            // About a third of the binary nodes hold more than four triangles; a half is
+            // room enough not to grow by copying.
+            choices: Vec::with_capacity(ids.len() / 2),
             tree,
         };
         for &n in order.iter().rev() {
