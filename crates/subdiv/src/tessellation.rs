@@ -190,7 +190,17 @@ fn side_normal_indices(h: &Hierarchy, t: &mut Tessellation, identity: &[u32]) ->
 /// The triangles of the leaves among `tris` (triangles `first..` of `h`), through the
 /// hanging vertices on their edges (1: 2 triangles, 2: 3, 3: 4), in vertex ids.
 fn triangulate(h: &Hierarchy, first: usize, tris: &[Tri]) -> Chunk {
-    let mut out = Chunk::default();
+    // Room for what most chunks make (a leaf names three corners and about one hanging
+    // vertex, and makes about 1.25 triangles), so the lists seldom grow by copying.
+    let leaves = tris.iter().filter(|t| t.is_leaf()).count();
+    let made = leaves + leaves / 2;
+    let mut out = Chunk {
+        named: Vec::with_capacity(4 * leaves + leaves / 2),
+        triangles: Vec::with_capacity(made),
+        levels: Vec::with_capacity(made),
+        base: Vec::with_capacity(made),
+        leaves: Vec::with_capacity(made),
+    };
     for (i, tri) in tris.iter().enumerate() {
         if !tri.is_leaf() {
             continue;
