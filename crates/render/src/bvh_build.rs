@@ -80,15 +80,18 @@ pub(crate) fn build_grouped_from(
         tree.root = Collapse::new(&bvh2, &all, positions, triangles, &mut tree).run(1);
     } else {
         // A pipeline: each group's binary tree is collapsed (one thread) while the next
-        // one's is built (PLOC, on the others); one builder serves every group.
+        // one's is built (PLOC, on the others); one builder serves every group, and two
+        // binary trees take turns (a tree's buffers are reused, not made afresh, which
+        // spared the kernel zeroing new pages for each group).
         let groups = median_groups(triangles.len(), &bounds);
         let mut top = WideNode::default();
         let mut built: Option<(usize, Bvh2)> = None;
+        let mut spare = Bvh2::default();
         for next in 0..=groups.len() {
             let (made, collapsed) = rayon::join(
                 || {
                     groups.get(next).map(|part| {
-                        let mut bvh2 = Bvh2::default();
+                        let mut bvh2 = std::mem::take(&mut spare);
                         binary_tree(&mut ploc, &mut bvh2, part, &bounds, quality);
                         (next, bvh2)
                     })
@@ -101,15 +104,17 @@ pub(crate) fn build_grouped_from(
                             Collapse::new(&bvh2, &groups[lane], positions, triangles, &mut tree)
                                 .run(2);
                         let b = bvh2.nodes[0].aabb();
-                        (lane, root, Vec3::from(b.min), Vec3::from(b.max))
+                        (lane, root, Vec3::from(b.min), Vec3::from(b.max), bvh2)
                     })
                 },
             );
-            if let Some((lane, root, lo, hi)) = collapsed {
+            if let Some((lane, root, lo, hi, bvh2)) = collapsed {
                 top.set(lane, root, lo, hi);
+                spare = bvh2;
             }
             built = made;
         }
+        drop(spare);
         tree.root = tree.nodes.len() as u32;
         tree.nodes.push(top);
         tree.depth = tree.depth.max(1);
