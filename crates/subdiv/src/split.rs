@@ -1,7 +1,8 @@
 //! The split of one leaf, `F` applied to a single triangle whose corner fans are complete at
 //! its level: the level-`k + 1` positions of its corners (if not made yet by a neighbour's
 //! split) and of its edge points (shared with a split neighbour, or new, with their limit
-//! position and normal), its four children in the canonical layout, and their links.
+//! position and normal), its four children in the canonical layout, and their links; and
+//! those points made ahead, in parallel, for a chunk of leaves split in turn after.
 
 use glam::DVec3;
 use rayon::prelude::*;
@@ -62,8 +63,9 @@ impl Growth {
         self.grown(t)
     }
 
-    /// Splits leaf `t` with its points made beforehand ([`Splitter::split_with`]). Returns `true` (and splits nothing) if the split would
-    /// take the leaves beyond `max_triangles`.
+    /// Splits leaf `t` with its points made beforehand ([`Splitter::split_with`]). Returns
+    /// `true` (and splits nothing) if the split would take the leaves beyond
+    /// `max_triangles`.
     pub(crate) fn split_with(&mut self, t: u32, points: &NextLevel) -> bool {
         if self.leaves + 3 > self.max_triangles {
             return true;
