@@ -267,9 +267,9 @@ fn measure(case: &Case, dir: &Path, py: &Path) -> anyhow::Result<PeerResult> {
         ),
     };
     let two = pool(2);
-    let ours_trace_2 = (0..REPEATS)
-        .map(|_| trace_once(&two).0)
-        .fold(f64::INFINITY, f64::min);
+    let ours_trace_2 = best(|| {
+        trace_once(&two);
+    });
     let theirs: Vec<i32> = std::fs::read(file("embree-hits"))?
         .chunks_exact(4)
         .map(|b| i32::from_le_bytes(b.try_into().expect("four bytes")))

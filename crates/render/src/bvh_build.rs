@@ -1,9 +1,10 @@
 //! The BVH's build: obvhs's binary tree (PLOC with its "medium" search, then reinsertion),
 //! collapsed into [`WideNode`]s over [`TriangleBlock`]s. The collapse chooses which binary
 //! nodes become wide nodes by the surface area heuristic, bottom up (Ylitie, Karras and
-//! Laine 2017); a subtree of at most [`LANES`] triangles becomes one block. Large lists are built in [`WIDTH`] groups, cut
-//! by median splits, under one root: each group's tree is collapsed while the next one's
-//! is built, so PLOC's buffers (about 200 bytes a triangle) hold one group at a time.
+//! Laine 2017); a subtree of at most [`LANES`] triangles becomes one block. Large lists are
+//! built in [`WIDTH`] groups, cut by median splits, under one root: each group's tree is
+//! collapsed while the next one's is built, so PLOC's buffers (about 200 bytes a triangle)
+//! hold one group at a time.
 
 use glam::{Vec3, Vec3A};
 use obvhs::aabb::Aabb;
@@ -68,10 +69,7 @@ pub(crate) fn build_grouped_from(
         root: 0,
         depth: 0,
     };
-    let bounds = |i: u32| {
-        let [a, b, c] = triangles[i as usize].map(|k| Vec3A::from(positions[k as usize]));
-        Aabb::new(a.min(b).min(c), a.max(b).max(c))
-    };
+    let bounds = |i: u32| triangle_box(positions, triangles[i as usize]);
     let mut ploc = PlocBuilder::new();
     if triangles.len() < grouped_from.max(WIDTH) {
         let all: Vec<u32> = (0..triangles.len() as u32).collect();
@@ -129,6 +127,12 @@ impl WideTree {
     fn order_children(&mut self) {
         self.nodes.par_iter_mut().for_each(WideNode::order_children);
     }
+}
+
+/// The box of the triangle with corners `corners` (indices into `positions`).
+fn triangle_box(positions: &[Vec3], corners: [u32; 3]) -> Aabb {
+    let [a, b, c] = corners.map(|k| Vec3A::from(positions[k as usize]));
+    Aabb::new(a.min(b).min(c), a.max(b).max(c))
 }
 
 /// Makes `bvh2` obvhs's binary tree over the triangles `ids` (its primitive `k` is
@@ -269,8 +273,8 @@ impl<'a> Collapse<'a> {
             triangles,
             count: vec![0; bvh2.nodes.len()],
             slot: vec![u32::MAX; bvh2.nodes.len()],
-            // About a third of the binary nodes hold more than four triangles; a half is
-            // room enough not to grow by copying.
+            // A choice for about a third of the primitives (0.32–0.33 in every group of
+            // bunny and `default` at 1080p); a half is room enough not to grow by copying.
             choices: Vec::with_capacity(ids.len() / 2),
             tree,
         };
@@ -493,8 +497,7 @@ mod tests {
     use crate::test_soup::soup;
 
     fn half_area(lo: Vec3, hi: Vec3) -> f32 {
-        let d = hi - lo;
-        d.x * d.y + d.y * d.z + d.z * d.x
+        Aabb::new(lo.into(), hi.into()).half_area()
     }
 
     /// The surface area heuristic's cost of the subtree `reference` whose box is `lo..hi`,
@@ -522,10 +525,7 @@ mod tests {
     fn the_collapse_makes_the_tree_its_choices_cost_and_fills_its_nodes() {
         let (p, t, _) = soup(3000);
         let ids: Vec<u32> = (0..t.len() as u32).collect();
-        let bounds = |i: u32| {
-            let [a, b, c] = t[i as usize].map(|k| Vec3A::from(p[k as usize]));
-            Aabb::new(a.min(b).min(c), a.max(b).max(c))
-        };
+        let bounds = |i: u32| triangle_box(&p, t[i as usize]);
         let mut bvh2 = Bvh2::default();
         binary_tree(
             &mut PlocBuilder::new(),

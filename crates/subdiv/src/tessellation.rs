@@ -190,12 +190,13 @@ fn side_normal_indices(h: &Hierarchy, t: &mut Tessellation, identity: &[u32]) ->
 /// The triangles of the leaves among `tris` (triangles `first..` of `h`), through the
 /// hanging vertices on their edges (1: 2 triangles, 2: 3, 3: 4), in vertex ids.
 fn triangulate(h: &Hierarchy, first: usize, tris: &[Tri]) -> Chunk {
-    // Room for what most chunks make (a leaf names three corners and about one hanging
-    // vertex, and makes about 1.25 triangles), so the lists seldom grow by copying.
+    // Room for what most chunks make, so the lists seldom grow by copying: a leaf names its
+    // three corners and its hanging vertices, one triangle more for each (bunny and
+    // `default` at 1080p, paper criterion: 3.005 names and 1.005 triangles a leaf).
     let leaves = tris.iter().filter(|t| t.is_leaf()).count();
-    let made = leaves + leaves / 2;
+    let made = leaves + leaves / 8;
     let mut out = Chunk {
-        named: Vec::with_capacity(4 * leaves + leaves / 2),
+        named: Vec::with_capacity(3 * leaves + leaves / 4),
         triangles: Vec::with_capacity(made),
         levels: Vec::with_capacity(made),
         base: Vec::with_capacity(made),
