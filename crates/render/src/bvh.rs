@@ -1,8 +1,10 @@
 //! The BVH over a triangle list and its two queries, closest hit and any hit. Built by
 //! obvhs (its binary PLOC tree, collapsed by [`crate::bvh_build`]) and traversed by our own
 //! loop: [`WIDTH`]-wide nodes entered nearest first, leaves of four triangles tested at
-//! once with the watertight test of [`crate::triangle`]. The closest hit is the least
-//! `(t, triangle)`, so it does not depend on the order of the tree.
+//! once with the watertight test of [`crate::triangle`]. The loop is compiled once for each
+//! of the eight ray octants, so each node's slab test reads its planes at fixed offsets.
+//! The closest hit is the least `(t, triangle)`, so it does not depend on the order of the
+//! tree.
 
 use std::cell::RefCell;
 
@@ -11,7 +13,7 @@ use glam::Vec3;
 use crate::bvh_build::{Quality, WideTree, build};
 use crate::bvh_node::{EMPTY, LEAF, RayBoxes, WIDTH, within_reach};
 use crate::triangle::{PreparedRay, TriangleHit};
-use crate::triangle_block::Nearest;
+use crate::triangle_block::{LaneRay, Nearest};
 
 /// A closest hit: the triangle and where on it.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -95,48 +97,17 @@ impl Bvh {
     /// at the same `t`, the one with the smallest index.
     pub fn closest_hit(&self, origin: Vec3, dir: Vec3, t_min: f32, t_max: f32) -> Option<Hit> {
         let tree = self.tree.as_ref()?;
-        let ray = PreparedRay::new(origin, dir);
-        let boxes = RayBoxes::new(origin, dir);
+        let ray = Ray::new(origin, dir, t_min);
         let mut nearest = Nearest::new(t_max);
-        Self::with_stack(tree, |stack| {
-            let mut top = 0;
-            let mut at = tree.root;
-            loop {
-                if at & LEAF != 0 {
-                    tree.blocks[(at & !LEAF) as usize].nearest(&ray, t_min, &mut nearest);
-                } else {
-                    let node = &tree.nodes[at as usize];
-                    let (mask, entry) = node.enter(&boxes, t_min, nearest.t);
-                    if mask != 0 {
-                        if mask & (mask - 1) == 0 {
-                            at = node.child[mask.trailing_zeros() as usize];
-                            continue;
-                        }
-                        // The entered children onto the stack farthest first (by the
-                        // octant's order), without branches; on with the nearest.
-                        for j in (0..WIDTH).rev() {
-                            let i = node.nth(boxes.octant, j);
-                            stack[top] = (node.child[i], entry[i]);
-                            top += ((mask >> i) & 1) as usize;
-                        }
-                        top -= 1;
-                        at = stack[top].0;
-                        continue;
-                    }
-                }
-                // Pop the nearest pending child the ray may still meet something in.
-                loop {
-                    if top == 0 {
-                        return;
-                    }
-                    top -= 1;
-                    let (child, enter) = stack[top];
-                    if within_reach(enter, nearest.t) {
-                        at = child;
-                        break;
-                    }
-                }
-            }
+        Self::with_stack(tree, |stack| match ray.boxes.octant {
+            0 => closest::<0>(tree, &ray, stack, &mut nearest),
+            1 => closest::<1>(tree, &ray, stack, &mut nearest),
+            2 => closest::<2>(tree, &ray, stack, &mut nearest),
+            3 => closest::<3>(tree, &ray, stack, &mut nearest),
+            4 => closest::<4>(tree, &ray, stack, &mut nearest),
+            5 => closest::<5>(tree, &ray, stack, &mut nearest),
+            6 => closest::<6>(tree, &ray, stack, &mut nearest),
+            _ => closest::<7>(tree, &ray, stack, &mut nearest),
         });
         nearest.hit.map(|at| Hit {
             triangle: nearest.triangle,
@@ -149,33 +120,121 @@ impl Bvh {
         let Some(tree) = self.tree.as_ref() else {
             return false;
         };
-        let ray = PreparedRay::new(origin, dir);
-        let boxes = RayBoxes::new(origin, dir);
-        Self::with_stack(tree, |stack| {
-            let mut top = 0;
-            stack[0] = (tree.root, 0.0);
-            top += 1;
-            while top > 0 {
-                top -= 1;
-                let at = stack[top].0;
-                if at & LEAF != 0 {
-                    if tree.blocks[(at & !LEAF) as usize].any(&ray, t_min, t_max) {
-                        return true;
-                    }
-                } else {
-                    let node = &tree.nodes[at as usize];
-                    let mut m = node.enter(&boxes, t_min, t_max).0;
-                    while m != 0 {
-                        let i = m.trailing_zeros() as usize;
-                        m &= m - 1;
-                        stack[top] = (node.child[i], 0.0);
-                        top += 1;
-                    }
-                }
-            }
-            false
+        let ray = Ray::new(origin, dir, t_min);
+        Self::with_stack(tree, |stack| match ray.boxes.octant {
+            0 => any::<0>(tree, &ray, stack, t_max),
+            1 => any::<1>(tree, &ray, stack, t_max),
+            2 => any::<2>(tree, &ray, stack, t_max),
+            3 => any::<3>(tree, &ray, stack, t_max),
+            4 => any::<4>(tree, &ray, stack, t_max),
+            5 => any::<5>(tree, &ray, stack, t_max),
+            6 => any::<6>(tree, &ray, stack, t_max),
+            _ => any::<7>(tree, &ray, stack, t_max),
         })
     }
+}
+
+/// A ray made ready for the traversal: for the triangle test and for the slab test.
+struct Ray {
+    triangle: PreparedRay,
+    lanes: LaneRay,
+    boxes: RayBoxes,
+    t_min: f32,
+}
+
+impl Ray {
+    #[inline(always)]
+    fn new(origin: Vec3, dir: Vec3, t_min: f32) -> Self {
+        let triangle = PreparedRay::new(origin, dir);
+        Self {
+            lanes: LaneRay::new(&triangle),
+            triangle,
+            boxes: RayBoxes::new(origin, dir),
+            t_min,
+        }
+    }
+}
+
+/// [`Bvh::closest_hit`]'s search, for rays of `OCTANT` ([`RayBoxes::octant`]): the
+/// children entered, nearest first, and each leaf's triangles offered to `nearest`.
+#[inline(always)]
+fn closest<const OCTANT: usize>(
+    tree: &WideTree,
+    ray: &Ray,
+    stack: &mut [Entry],
+    nearest: &mut Nearest,
+) {
+    let mut top = 0;
+    let mut at = tree.root;
+    loop {
+        if at & LEAF != 0 {
+            tree.blocks[(at & !LEAF) as usize].nearest(
+                &ray.triangle,
+                &ray.lanes,
+                ray.t_min,
+                nearest,
+            );
+        } else {
+            let node = &tree.nodes[at as usize];
+            let (mask, entry) = node.enter::<OCTANT>(&ray.boxes, ray.t_min, nearest.t);
+            if mask != 0 {
+                if mask & (mask - 1) == 0 {
+                    at = node.child[mask.trailing_zeros() as usize];
+                    continue;
+                }
+                // Two or more: onto the stack farthest first (by the octant's order), without
+                // branches; on with the nearest.
+                for j in (0..WIDTH).rev() {
+                    let i = node.nth(OCTANT, j);
+                    stack[top] = (node.child[i], entry[i]);
+                    top += ((mask >> i) & 1) as usize;
+                }
+                top -= 1;
+                at = stack[top].0;
+                continue;
+            }
+        }
+        // Pop the nearest pending child the ray may still meet something in.
+        loop {
+            if top == 0 {
+                return;
+            }
+            top -= 1;
+            let (child, enter) = stack[top];
+            if within_reach(enter, nearest.t) {
+                at = child;
+                break;
+            }
+        }
+    }
+}
+
+/// [`Bvh::any_hit`]'s search, for rays of `OCTANT`: whether a leaf has a triangle hit
+/// before `t_max`.
+#[inline(always)]
+fn any<const OCTANT: usize>(tree: &WideTree, ray: &Ray, stack: &mut [Entry], t_max: f32) -> bool {
+    let mut top = 0;
+    stack[0] = (tree.root, 0.0);
+    top += 1;
+    while top > 0 {
+        top -= 1;
+        let at = stack[top].0;
+        if at & LEAF != 0 {
+            if tree.blocks[(at & !LEAF) as usize].any(&ray.triangle, &ray.lanes, ray.t_min, t_max) {
+                return true;
+            }
+        } else {
+            let node = &tree.nodes[at as usize];
+            let mut m = node.enter::<OCTANT>(&ray.boxes, ray.t_min, t_max).0;
+            while m != 0 {
+                let i = m.trailing_zeros() as usize;
+                m &= m - 1;
+                stack[top] = (node.child[i], 0.0);
+                top += 1;
+            }
+        }
+    }
+    false
 }
 
 #[cfg(test)]

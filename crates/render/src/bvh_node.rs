@@ -1,7 +1,8 @@
 //! The BVH's wide node: the boxes of up to [`WIDTH`] children side by side (structure of
-//! arrays), and the ray's slab test against all of them at once, conservative in f32.
+//! arrays), and the ray's slab test against all of them at once, conservative in f32, in
+//! two glam [`Vec4`]s of four lanes.
 
-use glam::Vec3;
+use glam::{Vec3, Vec4};
 
 /// Children per node.
 pub(crate) const WIDTH: usize = 8;
@@ -38,8 +39,8 @@ pub(crate) fn within_reach(entry: f32, t_max: f32) -> bool {
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(64))]
 pub(crate) struct WideNode {
-    /// `[min x, min y, min z, max x, max y, max z][child]`.
-    bounds: [[f32; WIDTH]; 6],
+    /// `[min x, min y, min z, max x, max y, max z][half]`: children `4·half..4·half + 4`.
+    bounds: [[Vec4; 2]; 6],
     /// Each child: a node index, `LEAF | block`, or [`EMPTY`].
     pub(crate) child: [u32; WIDTH],
     /// For each ray octant ([`RayBoxes::octant`]), the children nearest first by their
@@ -51,12 +52,12 @@ impl Default for WideNode {
     fn default() -> Self {
         Self {
             bounds: [
-                [f32::INFINITY; WIDTH],
-                [f32::INFINITY; WIDTH],
-                [f32::INFINITY; WIDTH],
-                [f32::NEG_INFINITY; WIDTH],
-                [f32::NEG_INFINITY; WIDTH],
-                [f32::NEG_INFINITY; WIDTH],
+                [Vec4::INFINITY; 2],
+                [Vec4::INFINITY; 2],
+                [Vec4::INFINITY; 2],
+                [Vec4::NEG_INFINITY; 2],
+                [Vec4::NEG_INFINITY; 2],
+                [Vec4::NEG_INFINITY; 2],
             ],
             child: [EMPTY; WIDTH],
             order: [0; 8],
@@ -68,8 +69,8 @@ impl WideNode {
     /// Sets child `lane` to `child` with box `lo..hi`.
     pub(crate) fn set(&mut self, lane: usize, child: u32, lo: Vec3, hi: Vec3) {
         for axis in 0..3 {
-            self.bounds[axis][lane] = lo[axis];
-            self.bounds[3 + axis][lane] = hi[axis];
+            self.bounds[axis][lane / 4][lane % 4] = lo[axis];
+            self.bounds[3 + axis][lane / 4][lane % 4] = hi[axis];
         }
         self.child[lane] = child;
     }
@@ -77,21 +78,20 @@ impl WideNode {
     /// The box of child `lane`.
     #[cfg(test)]
     pub(crate) fn lane_box(&self, lane: usize) -> (Vec3, Vec3) {
-        let row = |r: usize| {
-            Vec3::new(
-                self.bounds[r][lane],
-                self.bounds[r + 1][lane],
-                self.bounds[r + 2][lane],
-            )
-        };
+        let row = |r: usize| Vec3::from_array([r, r + 1, r + 2].map(|r| self.bound(r, lane)));
         (row(0), row(3))
+    }
+
+    /// Row `r` of [`WideNode::bounds`] for child `lane`.
+    fn bound(&self, r: usize, lane: usize) -> f32 {
+        self.bounds[r][lane / 4][lane % 4]
     }
 
     /// Fills the children's order for every octant, once all children are set.
     pub(crate) fn order_children(&mut self) {
         // The centre (times two) of every child; empty lanes sort last.
         let centre: [[f32; 3]; WIDTH] = std::array::from_fn(|lane| {
-            std::array::from_fn(|axis| self.bounds[axis][lane] + self.bounds[3 + axis][lane])
+            std::array::from_fn(|axis| self.bound(axis, lane) + self.bound(3 + axis, lane))
         });
         for octant in 0..8 {
             let key = |lane: usize| {
@@ -119,74 +119,75 @@ impl WideNode {
     }
 
     /// The children whose boxes the ray enters after `t_min` and within reach of `t_max`
-    /// (see [`REACH`]): a bit mask, and each child's entry distance.
+    /// (see [`REACH`]): a bit mask, and each child's entry distance. `OCTANT` is the ray's
+    /// ([`RayBoxes::octant`]): which of a box's planes the ray enters through is then known
+    /// when this is compiled.
     #[inline(always)]
-    pub(crate) fn enter(&self, r: &RayBoxes, t_min: f32, t_max: f32) -> (u32, [f32; WIDTH]) {
-        let ([nx, ny, nz], [fx, fy, fz]) = (r.near, r.far);
-        let (bx0, by0, bz0) = (&self.bounds[nx], &self.bounds[ny], &self.bounds[nz]);
-        let (bx1, by1, bz1) = (&self.bounds[fx], &self.bounds[fy], &self.bounds[fz]);
+    pub(crate) fn enter<const OCTANT: usize>(
+        &self,
+        r: &RayBoxes,
+        t_min: f32,
+        t_max: f32,
+    ) -> (u32, [f32; WIDTH]) {
+        let [nx, ny, nz] = near_rows(OCTANT);
+        let [fx, fy, fz] = near_rows(OCTANT).map(|row| (row + 3) % 6);
+        let (t_min, reach) = (Vec4::splat(t_min), Vec4::splat(t_max * REACH));
         let mut entry = [0.0f32; WIDTH];
         let mut mask = 0u32;
-        for i in 0..WIDTH {
-            let x0 = (bx0[i] - r.origin[0]) * r.inv[0];
-            let y0 = (by0[i] - r.origin[1]) * r.inv[1];
-            let z0 = (bz0[i] - r.origin[2]) * r.inv[2];
-            let x1 = (bx1[i] - r.origin[0]) * r.inv[0];
-            let y1 = (by1[i] - r.origin[1]) * r.inv[1];
-            let z1 = (bz1[i] - r.origin[2]) * r.inv[2];
+        for half in 0..2 {
+            let x0 = (self.bounds[nx][half] - r.origin[0]) * r.inv[0];
+            let y0 = (self.bounds[ny][half] - r.origin[1]) * r.inv[1];
+            let z0 = (self.bounds[nz][half] - r.origin[2]) * r.inv[2];
+            let x1 = (self.bounds[fx][half] - r.origin[0]) * r.inv[0];
+            let y1 = (self.bounds[fy][half] - r.origin[1]) * r.inv[1];
+            let z1 = (self.bounds[fz][half] - r.origin[2]) * r.inv[2];
             // A NaN (`0 · ∞`: the ray runs in a slab's plane) is ignored, as if inside
-            // the slab: `max` and `min` take their second argument when the first is NaN.
-            let t0 = max(x0, max(y0, max(z0, t_min)));
-            let t1 = min(
-                min(x1, min(y1, min(z1, f32::INFINITY))) * EXIT_SCALE,
-                t_max * REACH,
-            );
-            entry[i] = t0;
-            mask |= u32::from(t0 <= t1) << i;
+            // the slab: glam's `max` and `min` take their second argument when the first
+            // is NaN (x86's `maxps`, and the same on every backend).
+            let t0 = x0.max(y0.max(z0.max(t_min)));
+            let t1 = (x1.min(y1.min(z1.min(Vec4::INFINITY))) * EXIT_SCALE).min(reach);
+            entry[4 * half..4 * half + 4].copy_from_slice(&t0.to_array());
+            mask |= t0.cmple(t1).bitmask() << (4 * half);
         }
         (mask, entry)
     }
 }
 
-/// `a` if greater, else `b` (also when either is NaN: x86's `maxps`).
+/// The rows of [`WideNode::bounds`] a ray of `octant` enters a box through, per axis: the
+/// minimum's where it runs towards +, the maximum's where towards −.
 #[inline(always)]
-fn max(a: f32, b: f32) -> f32 {
-    if a > b { a } else { b }
+const fn near_rows(octant: usize) -> [usize; 3] {
+    [
+        if octant & 1 == 0 { 0 } else { 3 },
+        if octant & 2 == 0 { 1 } else { 4 },
+        if octant & 4 == 0 { 2 } else { 5 },
+    ]
 }
 
-/// `a` if less, else `b` (also when either is NaN: x86's `minps`).
-#[inline(always)]
-fn min(a: f32, b: f32) -> f32 {
-    if a < b { a } else { b }
-}
-
-/// A ray prepared for slab tests: its origin, the inverse of its direction, and for each
-/// axis the rows of the planes it enters and leaves a box through.
+/// A ray prepared for slab tests: its origin and the inverse of its direction, splatted
+/// for four lanes, and its octant.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct RayBoxes {
-    origin: [f32; 3],
-    inv: [f32; 3],
-    near: [usize; 3],
-    far: [usize; 3],
-    /// The direction's octant: bit `a` set where its component on axis `a` is negative.
+    /// The origin's coordinates, each splatted.
+    origin: [Vec4; 3],
+    /// The direction's inverse, each component splatted.
+    inv: [Vec4; 3],
+    /// The direction's octant: bit `a` set where its component on axis `a` is negative
+    /// (its inverse, that is: `−0` counts as negative).
     pub(crate) octant: usize,
 }
 
 impl RayBoxes {
     /// Prepares `origin + t·dir`.
+    #[inline]
     pub(crate) fn new(origin: Vec3, dir: Vec3) -> Self {
         // A zero component gives an infinite inverse of its sign: the slab is then all or
         // nothing, or NaN on its plane, which `enter` reads as inside.
-        let inv = dir.to_array().map(|d| 1.0 / d);
-        let near = [0, 1, 2].map(|axis| if inv[axis] >= 0.0 { axis } else { axis + 3 });
+        let inv = Vec4::ONE / dir.extend(1.0);
         Self {
-            origin: origin.to_array(),
-            inv,
-            near,
-            far: near.map(|row| (row + 3) % 6),
-            octant: (0..3)
-                .map(|axis| usize::from(inv[axis] < 0.0) << axis)
-                .sum(),
+            origin: origin.to_array().map(Vec4::splat),
+            inv: [inv.x, inv.y, inv.z].map(Vec4::splat),
+            octant: (inv.cmplt(Vec4::ZERO).bitmask() & 7) as usize,
         }
     }
 }
@@ -194,6 +195,22 @@ impl RayBoxes {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    impl WideNode {
+        /// [`WideNode::enter`] for the ray's own octant.
+        fn enter_ray(&self, r: &RayBoxes, t_min: f32, t_max: f32) -> (u32, [f32; WIDTH]) {
+            match r.octant {
+                0 => self.enter::<0>(r, t_min, t_max),
+                1 => self.enter::<1>(r, t_min, t_max),
+                2 => self.enter::<2>(r, t_min, t_max),
+                3 => self.enter::<3>(r, t_min, t_max),
+                4 => self.enter::<4>(r, t_min, t_max),
+                5 => self.enter::<5>(r, t_min, t_max),
+                6 => self.enter::<6>(r, t_min, t_max),
+                _ => self.enter::<7>(r, t_min, t_max),
+            }
+        }
+    }
 
     #[test]
     fn children_are_ordered_nearest_first_for_every_octant() {
@@ -230,15 +247,15 @@ mod tests {
         n.set(2, 9, Vec3::new(-1.0, -1.0, -3.0), Vec3::new(1.0, 1.0, -2.0));
         // Along +z from the origin: box 0 at t = 2, not box 1 (aside), box 2 (behind).
         let r = RayBoxes::new(Vec3::ZERO, Vec3::Z);
-        let (mask, entry) = n.enter(&r, 0.0, f32::INFINITY);
+        let (mask, entry) = n.enter_ray(&r, 0.0, f32::INFINITY);
         assert_eq!(mask, 0b0001);
         assert_eq!(entry[0], 2.0);
         // Along −z with a negative zero in x: box 2.
         let r = RayBoxes::new(Vec3::ZERO, Vec3::new(-0.0, 0.0, -1.0));
-        assert_eq!(n.enter(&r, 0.0, f32::INFINITY).0, 0b0100);
+        assert_eq!(n.enter_ray(&r, 0.0, f32::INFINITY).0, 0b0100);
         // t_max before the box: nothing.
         let r = RayBoxes::new(Vec3::ZERO, Vec3::Z);
-        assert_eq!(n.enter(&r, 0.0, 1.5).0, 0);
+        assert_eq!(n.enter_ray(&r, 0.0, 1.5).0, 0);
         // A ray in a box's face plane, along the face: entered (flat boxes too), on
         // either face.
         let mut f = WideNode::default();
@@ -247,7 +264,7 @@ mod tests {
         for z in [1.0, 2.0] {
             let r = RayBoxes::new(Vec3::new(0.5, -1.0, z), Vec3::Y);
             let want = if z == 1.0 { 0b0011 } else { 0b0010 };
-            assert_eq!(f.enter(&r, 0.0, f32::INFINITY).0, want, "z = {z}");
+            assert_eq!(f.enter_ray(&r, 0.0, f32::INFINITY).0, want, "z = {z}");
         }
         // Touching a box's corner exactly, obliquely: entered.
         let r = RayBoxes::new(Vec3::new(-1.0, -1.0, 0.0), Vec3::new(1.1, 1.3, 1.7));
@@ -255,6 +272,6 @@ mod tests {
         let corner = Vec3::new(-1.0, -1.0, 0.0) + 2.0 * Vec3::new(1.1, 1.3, 1.7);
         c.set(0, 1, corner, corner + Vec3::ONE);
         c.set(1, 2, corner - Vec3::ONE, corner);
-        assert_eq!(c.enter(&r, 0.0, f32::INFINITY).0, 0b0011);
+        assert_eq!(c.enter_ray(&r, 0.0, f32::INFINITY).0, 0b0011);
     }
 }

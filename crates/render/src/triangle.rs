@@ -6,7 +6,7 @@
 //! between them. Edge functions that come out exactly zero in f32 are recomputed in f64, as
 //! the paper prescribes.
 
-use glam::Vec3;
+use glam::{Vec3, Vec4};
 
 /// A ray prepared for the watertight test: the permutation and shear of its direction.
 #[derive(Clone, Copy, Debug)]
@@ -36,7 +36,9 @@ pub struct TriangleHit {
 
 impl PreparedRay {
     /// Prepares `origin + t·dir`.
+    #[inline]
     pub fn new(origin: Vec3, dir: Vec3) -> Self {
+        let d = dir.to_array();
         let a = dir.abs();
         let kz = if a.x >= a.y && a.x >= a.z {
             0
@@ -45,20 +47,22 @@ impl PreparedRay {
         } else {
             2
         };
-        let mut kx = (kz + 1) % 3;
-        let mut ky = (kx + 1) % 3;
-        if dir[kz] < 0.0 {
+        let mut kx = if kz == 2 { 0 } else { kz + 1 };
+        let mut ky = if kx == 2 { 0 } else { kx + 1 };
+        if d[kz] < 0.0 {
             std::mem::swap(&mut kx, &mut ky);
         }
+        // The three divisions at once: each lane is the same IEEE division as on its own.
+        let s = Vec4::new(d[kx], d[ky], 1.0, 1.0) / Vec4::splat(d[kz]);
         Self {
             origin,
             dir,
             kx,
             ky,
             kz,
-            sx: dir[kx] / dir[kz],
-            sy: dir[ky] / dir[kz],
-            sz: 1.0 / dir[kz],
+            sx: s.x,
+            sy: s.y,
+            sz: s.z,
         }
     }
 

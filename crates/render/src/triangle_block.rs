@@ -1,21 +1,23 @@
 //! Four triangles in one record, laid out for the watertight test on all four at once:
 //! the BVH's leaves. The test is [`PreparedRay::intersect`]'s, lane by lane, with the same
 //! operations in the same order, so every lane's answer is bit-identical to the scalar
-//! test's; the compiler runs the lanes in SIMD registers.
+//! test's; the lanes are glam's [`Vec4`]s (SSE2 on x86-64, NEON on AArch64), so the four
+//! triangles cost about what one does.
 
-use glam::Vec3;
+use glam::{BVec4A, Vec3, Vec4};
 
 use crate::triangle::{PreparedRay, TriangleHit};
 
 /// Triangles per block.
 pub(crate) const LANES: usize = 4;
 
-/// Up to [`LANES`] triangles: corner, axis, lane. Lanes past the block's own triangles
-/// repeat its last one, so they can only give the same answer again.
+/// Up to [`LANES`] triangles: corner, axis, and the four lanes' values side by side. Lanes
+/// past the block's own triangles repeat its last one, so they can only give the same
+/// answer again.
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(16))]
 pub(crate) struct TriangleBlock {
-    v: [[[f32; LANES]; 3]; 3],
+    v: [[Vec4; 3]; 3],
     /// Each lane's triangle: its index in the list the BVH was built from.
     id: [u32; LANES],
 }
@@ -55,19 +57,36 @@ impl Nearest {
     }
 }
 
-/// A corner of every lane in the ray's sheared frame: x, y, and z scaled.
-type Sheared = ([f32; LANES], [f32; LANES], [f32; LANES]);
+/// A ray's values splatted across the lanes: its origin along the sheared frame's axes
+/// (`kx`, `ky`, `kz`) and its shear `sx`, `sy`, `sz`. Made once per ray.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct LaneRay {
+    origin: [Vec4; 3],
+    shear: [Vec4; 3],
+}
 
-/// A ray against every lane: the edge functions, `1 / det`, the distance, and two masks
-/// (bit `i` for lane `i`): the lanes hit at some distance (inside, `det ≠ 0`), and those
-/// with an edge function exactly zero, which the scalar test recomputes in f64.
+impl LaneRay {
+    /// The splats of `r`.
+    #[inline]
+    pub(crate) fn new(r: &PreparedRay) -> Self {
+        let o = r.origin.to_array();
+        Self {
+            origin: [r.kx, r.ky, r.kz].map(|k| Vec4::splat(o[k])),
+            shear: [r.sx, r.sy, r.sz].map(Vec4::splat),
+        }
+    }
+}
+
+/// A ray against every lane: the edge functions, `1 / det`, the distance, and two masks:
+/// the lanes hit at some distance (inside, `det ≠ 0`), and those with an edge function
+/// exactly zero, which the scalar test recomputes in f64.
 struct Lanes {
-    v: [f32; LANES],
-    w: [f32; LANES],
-    inv: [f32; LANES],
-    t: [f32; LANES],
-    inside: u32,
-    exact: u32,
+    v: Vec4,
+    w: Vec4,
+    inv: Vec4,
+    t: Vec4,
+    inside: BVec4A,
+    exact: BVec4A,
 }
 
 impl TriangleBlock {
@@ -81,20 +100,15 @@ impl TriangleBlock {
             !tris.is_empty() && tris.len() <= LANES,
             "1 to {LANES} triangles"
         );
-        let mut b = Self {
-            v: [[[0.0; LANES]; 3]; 3],
-            id: [0; LANES],
-        };
-        for lane in 0..LANES {
-            let (corners, id) = tris[lane.min(tris.len() - 1)];
-            for (k, c) in corners.iter().enumerate() {
-                for axis in 0..3 {
-                    b.v[k][axis][lane] = c[axis];
-                }
-            }
-            b.id[lane] = id;
+        let lane = |lane: usize| tris[lane.min(tris.len() - 1)];
+        Self {
+            v: std::array::from_fn(|k| {
+                std::array::from_fn(|axis| {
+                    Vec4::from_array([0, 1, 2, 3].map(|i| lane(i).0[k][axis]))
+                })
+            }),
+            id: [0, 1, 2, 3].map(|i| lane(i).1),
         }
-        b
     }
 
     /// Each lane's triangle (lanes past the block's own repeat its last).
@@ -110,83 +124,70 @@ impl TriangleBlock {
         })
     }
 
-    /// Corner `k` of every lane relative to the ray's origin, sheared and scaled.
+    /// Corner `k` of every lane relative to the ray's origin, sheared and scaled: x, y, z.
     #[inline(always)]
-    fn sheared(&self, r: &PreparedRay, k: usize) -> Sheared {
-        let (x, y, z) = (&self.v[k][r.kx], &self.v[k][r.ky], &self.v[k][r.kz]);
-        let (ox, oy, oz) = (r.origin[r.kx], r.origin[r.ky], r.origin[r.kz]);
-        let mut sx = [0.0; LANES];
-        let mut sy = [0.0; LANES];
-        let mut sz = [0.0; LANES];
-        for i in 0..LANES {
-            let (ax, ay, az) = (x[i] - ox, y[i] - oy, z[i] - oz);
-            sx[i] = ax - r.sx * az;
-            sy[i] = ay - r.sy * az;
-            sz[i] = r.sz * az;
-        }
-        (sx, sy, sz)
+    fn sheared(&self, r: &PreparedRay, l: &LaneRay, k: usize) -> [Vec4; 3] {
+        let ax = self.v[k][r.kx] - l.origin[0];
+        let ay = self.v[k][r.ky] - l.origin[1];
+        let az = self.v[k][r.kz] - l.origin[2];
+        [ax - l.shear[0] * az, ay - l.shear[1] * az, l.shear[2] * az]
     }
 
     /// Every lane as [`PreparedRay::intersect`] computes it, up to the range of `t`.
     #[inline(always)]
-    fn lanes(&self, r: &PreparedRay) -> Lanes {
-        let (ax, ay, az) = self.sheared(r, 0);
-        let (bx, by, bz) = self.sheared(r, 1);
-        let (cx, cy, cz) = self.sheared(r, 2);
-        let mut l = Lanes {
-            v: [0.0; LANES],
-            w: [0.0; LANES],
-            inv: [0.0; LANES],
-            t: [0.0; LANES],
-            inside: 0,
-            exact: 0,
-        };
-        for i in 0..LANES {
-            let u = cx[i] * by[i] - cy[i] * bx[i];
-            let v = ax[i] * cy[i] - ay[i] * cx[i];
-            let w = bx[i] * ay[i] - by[i] * ax[i];
-            let t_scaled = u * az[i] + v * bz[i] + w * cz[i];
-            // `|` and `&`, not `||` and `&&`: no branches, so the lanes run in SIMD.
-            let outside = ((u < 0.0) | (v < 0.0) | (w < 0.0)) & ((u > 0.0) | (v > 0.0) | (w > 0.0));
-            let det = u + v + w;
-            l.v[i] = v;
-            l.w[i] = w;
-            l.inv[i] = 1.0 / det;
-            l.t[i] = t_scaled * l.inv[i];
-            l.inside |= u32::from(!outside & (det != 0.0)) << i;
-            l.exact |= u32::from((u == 0.0) | (v == 0.0) | (w == 0.0)) << i;
+    fn lanes(&self, r: &PreparedRay, l: &LaneRay) -> Lanes {
+        let [ax, ay, az] = self.sheared(r, l, 0);
+        let [bx, by, bz] = self.sheared(r, l, 1);
+        let [cx, cy, cz] = self.sheared(r, l, 2);
+        let u = cx * by - cy * bx;
+        let v = ax * cy - ay * cx;
+        let w = bx * ay - by * ax;
+        let t_scaled = u * az + v * bz + w * cz;
+        let zero = Vec4::ZERO;
+        let outside = (u.cmplt(zero) | v.cmplt(zero) | w.cmplt(zero))
+            & (u.cmpgt(zero) | v.cmpgt(zero) | w.cmpgt(zero));
+        let det = u + v + w;
+        let inv = Vec4::ONE / det;
+        Lanes {
+            v,
+            w,
+            inv,
+            t: t_scaled * inv,
+            inside: !outside & det.cmpne(zero),
+            exact: u.cmpeq(zero) | v.cmpeq(zero) | w.cmpeq(zero),
         }
-        l
     }
 
     /// Offers every lane's hit with `t > t_min` to `nearest`.
-    #[inline]
-    pub(crate) fn nearest(&self, r: &PreparedRay, t_min: f32, nearest: &mut Nearest) {
-        let l = self.lanes(r);
-        let mut within = 0u32;
-        for i in 0..LANES {
-            within |= u32::from((l.t[i] > t_min) & (l.t[i] <= nearest.t)) << i;
+    #[inline(always)]
+    pub(crate) fn nearest(&self, r: &PreparedRay, l: &LaneRay, t_min: f32, nearest: &mut Nearest) {
+        let s = self.lanes(r, l);
+        let within = s.t.cmpgt(Vec4::splat(t_min)) & s.t.cmple(Vec4::splat(nearest.t));
+        let exact = s.exact.bitmask();
+        let mut m = (s.inside & within).bitmask() & !exact;
+        if m | exact == 0 {
+            return;
         }
         // An edge function exactly zero: the scalar test recomputes the lane in f64.
-        let mut m = l.exact;
-        while m != 0 {
-            let i = m.trailing_zeros() as usize;
-            m &= m - 1;
+        let mut e = exact;
+        while e != 0 {
+            let i = e.trailing_zeros() as usize;
+            e &= e - 1;
             let [a, b, c] = self.corners(i);
             if let Some(h) = r.intersect(a, b, c, t_min, f32::INFINITY) {
                 nearest.offer(self.id[i], h);
             }
         }
-        let mut m = l.inside & within & !l.exact;
+        let (t, u, v) = (s.t, s.v * s.inv, s.w * s.inv);
         while m != 0 {
             let i = m.trailing_zeros() as usize;
             m &= m - 1;
             nearest.offer(
                 self.id[i],
                 TriangleHit {
-                    t: l.t[i],
-                    u: l.v[i] * l.inv[i],
-                    v: l.w[i] * l.inv[i],
+                    t: t[i],
+                    u: u[i],
+                    v: v[i],
                 },
             );
         }
@@ -194,16 +195,14 @@ impl TriangleBlock {
 
     /// Whether any lane is hit with `t` in `(t_min, t_max)`.
     #[inline]
-    pub(crate) fn any(&self, r: &PreparedRay, t_min: f32, t_max: f32) -> bool {
-        let l = self.lanes(r);
-        let mut within = 0u32;
-        for i in 0..LANES {
-            within |= u32::from((l.t[i] > t_min) & (l.t[i] < t_max)) << i;
-        }
-        if l.inside & within & !l.exact != 0 {
+    pub(crate) fn any(&self, r: &PreparedRay, l: &LaneRay, t_min: f32, t_max: f32) -> bool {
+        let s = self.lanes(r, l);
+        let within = s.t.cmpgt(Vec4::splat(t_min)) & s.t.cmplt(Vec4::splat(t_max));
+        let exact = s.exact.bitmask();
+        if (s.inside & within).bitmask() & !exact != 0 {
             return true;
         }
-        let mut m = l.exact;
+        let mut m = exact;
         while m != 0 {
             let i = m.trailing_zeros() as usize;
             m &= m - 1;
@@ -262,7 +261,8 @@ mod tests {
                 }
             }
             let mut got = Nearest::new(t_max);
-            block.nearest(&r, 0.0, &mut got);
+            let l = LaneRay::new(&r);
+            block.nearest(&r, &l, 0.0, &mut got);
             assert_eq!(
                 (
                     got.t.to_bits(),
@@ -276,7 +276,7 @@ mod tests {
                 ),
                 "case {case}"
             );
-            assert_eq!(block.any(&r, 0.0, t_max), any, "case {case}");
+            assert_eq!(block.any(&r, &l, 0.0, t_max), any, "case {case}");
             hits += usize::from(any);
         }
         assert!(hits > 3000, "{hits} of 20000 cases hit");
