@@ -28,7 +28,10 @@ use crate::scheme::Scheme;
 /// The absent index (crate-private: the public accessors return `Option`).
 pub(crate) const NONE: u32 = u32::MAX;
 
-/// A triangle of the hierarchy.
+/// A triangle of the hierarchy, in 32 bytes: its parent and base triangle are kept once per
+/// split, in [`Hierarchy`]'s families. (Not `align(32)`: the system allocator cannot grow
+/// an over-aligned vector in place, and copying the hierarchy's triangles at each doubling
+/// made the splits of a large render 15 % slower.)
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Tri {
     /// Corners as level-vertex ids, counter-clockwise.
@@ -38,10 +41,6 @@ pub struct Tri {
     pub(crate) nbr: [u32; 3],
     /// First of the four children, or [`NONE`] for a leaf.
     pub(crate) child: u32,
-    /// The parent, or [`NONE`] for a base triangle.
-    pub(crate) parent: u32,
-    /// The base triangle this one descends from.
-    pub(crate) base: u32,
     /// Splits from the base triangle.
     pub(crate) level: u8,
     /// Bit `j`: edge `j` lies on a boundary edge of the input.
@@ -69,18 +68,6 @@ impl Tri {
     #[inline]
     pub fn first_child(&self) -> Option<u32> {
         (self.child != NONE).then_some(self.child)
-    }
-
-    /// Its parent, or `None` for a base triangle.
-    #[inline]
-    pub fn parent(&self) -> Option<u32> {
-        (self.parent != NONE).then_some(self.parent)
-    }
-
-    /// The base triangle it descends from.
-    #[inline]
-    pub fn base(&self) -> u32 {
-        self.base
     }
 
     /// Splits from the base triangle.
@@ -130,6 +117,18 @@ impl LevelVertex {
     pub fn vertex(&self) -> u32 {
         self.vertex
     }
+}
+
+const _: () = assert!(size_of::<Tri>() == 32);
+
+/// What the four children of one split share: their parent and the base triangle they
+/// descend from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct Family {
+    /// The split triangle.
+    pub(crate) parent: u32,
+    /// Its base triangle.
+    pub(crate) base: u32,
 }
 
 /// A vertex's identity across levels.
@@ -222,8 +221,14 @@ pub struct Hierarchy {
     pub(crate) scheme: Scheme,
     /// Whether boundary vertices of valence 2 are corners.
     pub(crate) sharp_boundary_corners: bool,
-    /// All triangles; the base triangles first, in input face order.
+    /// All triangles; the base triangles first, in input face order, then each split's
+    /// four children side by side.
     pub(crate) tris: Vec<Tri>,
+    /// The number of base triangles.
+    pub(crate) base_tris: u32,
+    /// Each split's family: children `base_tris + 4 f .. base_tris + 4 f + 4` have
+    /// `families[f]`.
+    pub(crate) families: Vec<Family>,
     /// All level vertices; the base vertices first, in input order.
     pub(crate) level_vertices: Vec<LevelVertex>,
     /// All vertex identities; the input vertices first.
@@ -273,8 +278,6 @@ impl Hierarchy {
                     v: mesh.face_vertices(f).map(|v| v.0),
                     nbr: [NONE; 3],
                     child: NONE,
-                    parent: NONE,
-                    base: f.0,
                     level: 0,
                     boundary: 0,
                     crease: 0,
@@ -291,10 +294,12 @@ impl Hierarchy {
                 }
                 t
             })
-            .collect();
+            .collect::<Vec<_>>();
         Self {
             scheme,
             sharp_boundary_corners: creases.sharp_boundary_corners(),
+            base_tris: tris.len() as u32,
+            families: Vec::new(),
             tris,
             level_vertices,
             vertices,
@@ -372,6 +377,7 @@ impl Hierarchy {
     /// Bytes held by the hierarchy's arrays.
     pub fn bytes(&self) -> usize {
         self.tris.capacity() * size_of::<Tri>()
+            + self.families.capacity() * size_of::<Family>()
             + self.level_vertices.capacity() * size_of::<LevelVertex>()
             + self.vertices.capacity() * size_of::<Vertex>()
             + self
@@ -387,7 +393,55 @@ impl Hierarchy {
 
     /// The number of base triangles.
     pub fn base_count(&self) -> usize {
-        self.tris.iter().take_while(|t| t.level == 0).count()
+        self.base_tris as usize
+    }
+
+    /// The parent of triangle `t`, or `None` for a base triangle.
+    ///
+    /// # Panics
+    ///
+    /// If `t` is not a triangle of the hierarchy.
+    #[inline]
+    pub fn parent(&self, t: u32) -> Option<u32> {
+        self.family(t).map(|f| f.parent)
+    }
+
+    /// The base triangle `t` descends from (`t` itself for a base triangle).
+    ///
+    /// # Panics
+    ///
+    /// If `t` is not a triangle of the hierarchy.
+    #[inline]
+    pub fn base(&self, t: u32) -> u32 {
+        self.family(t).map_or(t, |f| f.base)
+    }
+
+    /// The family of child `t`, `None` for a base triangle.
+    #[inline]
+    fn family(&self, t: u32) -> Option<&Family> {
+        assert!(
+            (t as usize) < self.tris.len(),
+            "triangle {t} does not exist"
+        );
+        let k = t.checked_sub(self.base_tris)?;
+        Some(&self.families[(k / 4) as usize])
+    }
+
+    /// Appends the four children of leaf `t`, corner by corner of the canonical split, and
+    /// makes them `t`'s children (their links are still to be made).
+    pub(crate) fn push_children(&mut self, t: u32, children: [Tri; 4]) -> u32 {
+        let first = self.tris.len() as u32;
+        debug_assert!(
+            (first - self.base_tris).is_multiple_of(4),
+            "families of four"
+        );
+        self.families.push(Family {
+            parent: t,
+            base: self.base(t),
+        });
+        self.tris.extend(children);
+        self.tris[t as usize].child = first;
+        first
     }
 
     /// The position of level vertex `lv` (crate-internal: `lv` must exist).
@@ -502,11 +556,9 @@ impl Hierarchy {
     /// The canonical index of `t` in uniform subdivision of its level: `4 f + i` for child
     /// `i` of the triangle with index `f` one level coarser.
     pub fn canonical_index(&self, t: u32) -> u64 {
-        let tri = &self.tris[t as usize];
-        if tri.parent == NONE {
-            return u64::from(tri.base);
-        }
-        let p = tri.parent;
+        let Some(p) = self.parent(t) else {
+            return u64::from(t);
+        };
         4 * self.canonical_index(p) + u64::from(t - self.tris[p as usize].child)
     }
 
@@ -540,9 +592,14 @@ impl Hierarchy {
                     return Err(HierarchyError::BadChildren { tri: ti });
                 };
                 let want = [[u[0], m[0], m[2]], [m[0], u[1], m[1]], [m[2], m[1], u[2]]];
-                let parents_ok = kids
-                    .iter()
-                    .all(|k| k.parent == ti && k.level == t.level + 1 && k.base == t.base);
+                let family_ok = t.child >= self.base_tris
+                    && (t.child - self.base_tris).is_multiple_of(4)
+                    && self.family(t.child)
+                        == Some(&Family {
+                            parent: ti,
+                            base: self.base(ti),
+                        });
+                let parents_ok = family_ok && kids.iter().all(|k| k.level == t.level + 1);
                 if (0..3).any(|k| kids[k].v != want[k]) || !parents_ok {
                     return Err(HierarchyError::BadChildren { tri: ti });
                 }
@@ -558,14 +615,14 @@ impl Hierarchy {
                 // A leaf's missing edge neighbour must be covered by a leaf one level coarser.
                 for j in 0..3 {
                     if t.nbr[j] == NONE && !t.is_boundary(j) {
-                        let p = t.parent;
-                        let pj = self.parent_edge(ti, j);
-                        let covered = p != NONE
-                            && pj.is_some_and(|pj| {
-                                self.tris[p as usize]
-                                    .neighbour(pj)
-                                    .is_some_and(|(q, _)| self.tris[q as usize].is_leaf())
-                            });
+                        let covered =
+                            self.parent(ti)
+                                .zip(self.parent_edge(ti, j))
+                                .is_some_and(|(p, pj)| {
+                                    self.tris[p as usize]
+                                        .neighbour(pj)
+                                        .is_some_and(|(q, _)| self.tris[q as usize].is_leaf())
+                                });
                         if !covered {
                             return Err(HierarchyError::ExistenceRule {
                                 tri: ti,
@@ -586,7 +643,7 @@ impl Hierarchy {
 
     /// For child `t`'s edge `j`, the parent edge it lies on (`None` for the interior edges).
     fn parent_edge(&self, t: u32, j: usize) -> Option<usize> {
-        let p = self.tris[t as usize].parent;
+        let p = self.parent(t)?;
         let index = (t - self.tris[p as usize].child) as usize;
         // In the canonical layout, child `i` (i < 3) has its edges `i` and `i + 2 (mod 3)` on the parent's edges `i` and
         // `i + 2 (mod 3)`; child 3 has none.
@@ -605,5 +662,91 @@ impl Hierarchy {
         [nc + jn as u32, nc + next3(jn) as u32]
             .iter()
             .any(|&k| !self.tris[k as usize].is_leaf())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use subtrace_fixtures as fx;
+    use subtrace_mesh::{BuildOptions, HalfEdgeMesh};
+
+    use super::*;
+    use crate::{AdaptiveOptions, AdaptiveRefiner};
+
+    /// A hierarchy of a perturbed icosphere after 80 random splits (with their closures).
+    fn randomly_split() -> Hierarchy {
+        let soup = fx::perturbed(fx::icosphere(1), 7, 0.1);
+        let (mesh, _) =
+            HalfEdgeMesh::build(&soup.positions, &soup.triangles, &BuildOptions::default())
+                .unwrap();
+        let mut r = AdaptiveRefiner::new(
+            &mesh,
+            Scheme::Loop,
+            &Creases::none(),
+            AdaptiveOptions::default(),
+        );
+        let mut rng = fx::Rng::new(11);
+        for _ in 0..80 {
+            let pick = (rng.next_u64() % r.hierarchy().num_tris() as u64) as u32;
+            r.split_leaf(pick);
+        }
+        r.hierarchy().clone()
+    }
+
+    #[test]
+    fn children_know_their_parent_and_base_triangle_through_their_family() {
+        let h = randomly_split();
+        h.validate().unwrap();
+        assert!(
+            h.num_tris() > 4 * h.base_count(),
+            "{} triangles",
+            h.num_tris()
+        );
+        for (t, tri) in h.tris() {
+            if t < h.base_tris {
+                assert_eq!((h.parent(t), h.base(t), tri.level), (None, t, 0));
+            }
+            if let Some(c) = tri.first_child() {
+                for k in c..c + 4 {
+                    assert_eq!(h.parent(k), Some(t));
+                    assert_eq!(h.base(k), h.base(t));
+                    assert_eq!(h.tris[k as usize].level, tri.level + 1);
+                }
+            }
+        }
+        assert_eq!(h.families.len() * 4 + h.base_count(), h.num_tris());
+    }
+
+    #[test]
+    fn a_wrong_family_or_link_fails_validation() {
+        let h = randomly_split();
+        let (t, _) = h
+            .tris()
+            .find(|(_, tri)| tri.level == 1 && !tri.is_leaf())
+            .unwrap();
+        let c = h.tris[t as usize].child;
+        let family = ((c - h.base_tris) / 4) as usize;
+
+        let mut wrong_parent = h.clone();
+        wrong_parent.families[family].parent = t + 1;
+        assert_eq!(
+            wrong_parent.validate(),
+            Err(HierarchyError::BadChildren { tri: t })
+        );
+
+        let mut wrong_base = h.clone();
+        wrong_base.families[family].base ^= 1;
+        assert_eq!(
+            wrong_base.validate(),
+            Err(HierarchyError::BadChildren { tri: t })
+        );
+
+        // The middle child's edges are all inside the parent, each linked to a sibling.
+        let mut one_sided = h.clone();
+        one_sided.tris[c as usize + 3].nbr[0] = NONE;
+        assert!(matches!(
+            one_sided.validate(),
+            Err(HierarchyError::BadNeighbour { .. })
+        ));
     }
 }

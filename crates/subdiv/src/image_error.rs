@@ -240,7 +240,7 @@ impl Part {
         // The child of `at` on the way down to `t`.
         let mut c = t;
         while c != at {
-            let parent = h.tris[c as usize].parent;
+            let parent = h.parent(c).expect("`at` is an ancestor of `t`");
             if parent == at {
                 // The canonical layout (`crate::split`): children 0–2 at corners 0–2, with
                 // the edges at that corner; child 3 in the middle, on all three edge points.
@@ -559,7 +559,7 @@ mod tests {
         let (mut patch, mut scratch) = (Patch::default(), Vec::new());
         let (mut compared, mut tighter) = (0, 0);
         for (t, tri) in h.leaves() {
-            let Some(p) = tri.parent() else { continue };
+            let Some(p) = h.parent(t) else { continue };
             if patch.gather(h, t) || !patch.gather(h, p) {
                 continue;
             }

@@ -7,7 +7,7 @@
 use rayon::prelude::*;
 
 use crate::fan::{Fan, Patch};
-use crate::hierarchy::{Hierarchy, NONE};
+use crate::hierarchy::Hierarchy;
 use crate::split::Growth;
 
 /// The figures of one pass's local areas.
@@ -24,11 +24,9 @@ pub(crate) struct LocalAreaCounts {
 /// when `t`'s fans are complete.
 pub(crate) fn missing_for(h: &Hierarchy, t: u32, out: &mut Vec<u32>, fan: &mut Fan) {
     out.clear();
-    let tri = h.tris[t as usize];
-    if tri.parent == NONE {
+    let Some(p) = h.parent(t) else {
         return;
-    }
-    let p = tri.parent;
+    };
     let index = t - h.tris[p as usize].child;
     for corner in 0..3 {
         if fan.gather(h, t, corner) {

@@ -78,7 +78,7 @@ fn volume_and_source(h: &Hierarchy, t: u32, patch: &mut Patch) -> (BoundingVolum
             return (v, t);
         }
         // Level 0 is the whole base mesh: every fan there exists.
-        t = tri.parent().expect("a base triangle's volume exists");
+        t = h.parent(t).expect("a base triangle's volume exists");
     }
 }
 
@@ -321,11 +321,10 @@ impl<R: RaySet> RaySubsets<R> {
 
     /// The rays `t`'s volume is tested against: its parent's subset (the frame's rays for
     /// a base triangle), `None` if no ray reaches the parent.
-    fn of_parent(&self, tri: &Tri) -> Option<R> {
-        if tri.parent == NONE {
-            Some(self.root.clone())
-        } else {
-            self.subsets.get(&tri.parent).cloned().flatten()
+    fn of_parent(&self, h: &Hierarchy, t: u32) -> Option<R> {
+        match h.parent(t) {
+            None => Some(self.root.clone()),
+            Some(p) => self.subsets.get(&p).cloned().flatten(),
         }
     }
 
@@ -334,12 +333,11 @@ impl<R: RaySet> RaySubsets<R> {
         if self.subsets.contains_key(&t) {
             return;
         }
-        let tri = &h.tris[t as usize];
-        if tri.parent != NONE {
-            self.ensure(h, tri.parent, patch);
+        if let Some(p) = h.parent(t) {
+            self.ensure(h, p, patch);
         }
         let sub = self
-            .of_parent(tri)
+            .of_parent(h, t)
             .and_then(|r| r.restrict(&leaf_volume_with(h, t, patch)));
         self.subsets.insert(t, sub);
     }
@@ -406,7 +404,7 @@ impl<R: RaySet> Predicate<R> {
         let mut last = NONE;
         let mut patch = Patch::default();
         for &t in &big {
-            let p = h.tris[t as usize].parent;
+            let p = h.parent(t).unwrap_or(NONE);
             if p != NONE && p != last {
                 self.rays.ensure(h, p, &mut patch);
                 last = p;
@@ -423,7 +421,7 @@ impl<R: RaySet> Predicate<R> {
                 || (Patch::default(), Vec::new()),
                 |(patch, scratch), &t| {
                     let tri = &h.tris[t as usize];
-                    let parent_rays = rays.of_parent(tri)?;
+                    let parent_rays = rays.of_parent(h, t)?;
                     let (volume, source) = volume_and_source(h, t, patch);
                     let at = &h.tris[source as usize];
                     // The paper's criterion culls by the control faces alone: culled, its

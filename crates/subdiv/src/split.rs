@@ -173,15 +173,12 @@ impl Splitter {
         let up = std::array::from_fn(|i| Self::corner(h, &tri, i, points));
         let mid = std::array::from_fn(|j| match shared[j] {
             Some(m) => m,
-            None => Self::edge(h, &tri, j, points),
+            None => Self::edge(h, t, &tri, j, points),
         });
-        let first = h.tris.len() as u32;
         let child = |v: [u32; 3]| Tri {
             v,
             nbr: [NONE; 3],
             child: NONE,
-            parent: t,
-            base: tri.base,
             level: tri.level + 1,
             boundary: 0,
             crease: 0,
@@ -189,13 +186,15 @@ impl Splitter {
         };
         let [a, b, c] = up;
         let [ab, bc, ca] = mid;
-        h.tris.extend([
-            child([a, ab, ca]),
-            child([ab, b, bc]),
-            child([ca, bc, c]),
-            child([ab, bc, ca]),
-        ]);
-        h.tris[t as usize].child = first;
+        h.push_children(
+            t,
+            [
+                child([a, ab, ca]),
+                child([ab, b, bc]),
+                child([ca, bc, c]),
+                child([ab, bc, ca]),
+            ],
+        );
         h.link_children(t);
     }
 
@@ -220,20 +219,20 @@ impl Splitter {
     /// The new edge point of edge `j` of leaf `tri` (no split neighbour made it), with its
     /// limit position and normal from `points` (and, for Loop, its sides' normals on a
     /// tagged crease).
-    fn edge(h: &mut Hierarchy, tri: &Tri, j: usize, points: &NextLevel) -> u32 {
+    fn edge(h: &mut Hierarchy, t: u32, tri: &Tri, j: usize, points: &NextLevel) -> u32 {
         let vertex = h.vertices.len() as u32;
         // On a tagged crease inside the mesh, the edge point has a side in each base
         // triangle beside it.
         let other_base = (tri.crease & (1 << j) != 0 && !tri.is_boundary(j))
             .then(|| tri.neighbour(j))
             .flatten()
-            .map(|(n, _)| h.tris[n as usize].base);
+            .map(|(n, _)| h.base(n));
         let pos = points.edges[j];
         let (limit, normal) = points.limits[j].expect("the limits of every new edge point");
         if let Some(other) = other_base {
             // Loop's sides' normals; the butterfly's tessellation averages each side's faces.
             let normals = points.sides[j].map_or_else(Vec::new, Vec::from);
-            let of_base = vec![(tri.base, 0), (other, 1)];
+            let of_base = vec![(h.base(t), 0), (other, 1)];
             h.sides.insert(vertex, Sides { of_base, normals });
         }
         h.vertices.push(Vertex {

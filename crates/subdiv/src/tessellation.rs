@@ -249,7 +249,7 @@ fn triangulate(h: &Hierarchy, first: usize, tris: &[Tri]) -> Chunk {
         }
         let added = out.triangles.len() - before;
         out.levels.extend(std::iter::repeat_n(tri.level, added));
-        out.base.extend(std::iter::repeat_n(tri.base, added));
+        out.base.extend(std::iter::repeat_n(h.base(t), added));
         out.leaves.extend(std::iter::repeat_n(t, added));
     }
     out
