@@ -496,7 +496,7 @@ pub fn trace(world: World, camera: &Camera, times: &mut PhaseTimes, progress: &P
     let triangles: usize = world.meshes.iter().map(|m| m.triangles.len()).sum();
     let phase = progress.phase(format!("bvh over {triangles} triangles"));
     let t0 = Instant::now();
-    let traced = TracedWorld::new(world);
+    let traced = TracedWorld::for_frame(world, camera);
     times.bvh = t0.elapsed().as_secs_f64();
     drop(phase);
     let t1 = Instant::now();

@@ -5,7 +5,38 @@
 use glam::Vec3;
 
 use crate::bvh::Bvh;
+use crate::camera::Camera;
 use crate::world::World;
+
+/// A frame whose rays number fewer than this many per triangle is traced through a tree
+/// built in about 70 % of the time (PLOC's shortest search, no reinsertion). Bunny
+/// 1920×1080, paper criterion (13 M triangles), one sample (0.3 rays a triangle): the BVH
+/// phase 7.1 -> 5.2 s on one thread and 4.1–4.4 -> 3.4–3.7 s on two, the trace the same
+/// within noise (1.20–1.31 s and 1.21–1.22 s); nine samples (2.9 rays a triangle): the
+/// build 0.5–0.9 s quicker and the trace up to 0.4 s slower, the totals alike. So from two
+/// rays a triangle on, the frame's tree.
+const QUICK_BELOW_RAYS_PER_TRIANGLE: u64 = 2;
+
+/// About how many rays a frame of `camera` traces through `world`: a ray per sample, and
+/// one shadow ray per sample and light, at every bounce when a material reflects.
+fn frame_rays(world: &World, camera: &Camera) -> u64 {
+    let samples = u64::from(camera.width)
+        * u64::from(camera.height)
+        * u64::from(camera.samples.max(1)).pow(2);
+    let bounces = if world.materials.iter().any(|m| m.mirror > 0.0) {
+        1 + u64::from(world.max_depth)
+    } else {
+        1
+    };
+    samples * (1 + world.lights.len() as u64) * bounces
+}
+
+/// Whether a frame of `camera` traces too few rays through `world` to pay for the frame's
+/// tree ([`QUICK_BELOW_RAYS_PER_TRIANGLE`]).
+fn quick_tree(world: &World, camera: &Camera) -> bool {
+    let triangles: u64 = world.meshes.iter().map(|m| m.triangles.len() as u64).sum();
+    frame_rays(world, camera) < QUICK_BELOW_RAYS_PER_TRIANGLE * triangles
+}
 
 /// A world with its BVH: what rays are traced against.
 ///
@@ -47,8 +78,21 @@ pub struct SurfaceHit {
 }
 
 impl TracedWorld {
-    /// Builds the BVH over every mesh of `world`.
+    /// Builds the BVH over every mesh of `world` for many rays (the tree traces fastest).
     pub fn new(world: World) -> Self {
+        Self::built(world, false)
+    }
+
+    /// Builds the BVH over every mesh of `world` for a frame of `camera`: with fewer than
+    /// two of the frame's rays a triangle (its samples, and one shadow ray each per light,
+    /// times the mirror bounces when a material reflects), the tree is built in about 70 %
+    /// of the time and traces as fast within the noise; otherwise as [`TracedWorld::new`].
+    pub fn for_frame(world: World, camera: &Camera) -> Self {
+        let quick = quick_tree(&world, camera);
+        Self::built(world, quick)
+    }
+
+    fn built(world: World, quick: bool) -> Self {
         let all = || {
             world
                 .meshes
@@ -88,9 +132,10 @@ impl TracedWorld {
             firsts.push(count);
             count += mesh.triangles.len() as u32;
         }
+        let build = if quick { Bvh::new_quick } else { Bvh::new };
         let bvh = if let [mesh] = world.meshes.as_slice() {
             // One mesh: its own arrays, without a copy.
-            Bvh::new(&local[0], &mesh.triangles)
+            build(&local[0], &mesh.triangles)
         } else {
             let mut positions = Vec::new();
             let mut triangles = Vec::with_capacity(count as usize);
@@ -99,7 +144,7 @@ impl TracedWorld {
                 positions.extend_from_slice(&local[m]);
                 triangles.extend(mesh.triangles.iter().map(|t| t.map(|k| k + base)));
             }
-            Bvh::new(&positions, &triangles)
+            build(&positions, &triangles)
         };
         Self {
             world,
@@ -165,5 +210,84 @@ impl TracedWorld {
     /// the local frame.
     pub fn any_hit(&self, origin: Vec3, dir: Vec3, dist: f32) -> bool {
         self.bvh.any_hit(origin, dir, 0.0, dist)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::DVec3;
+
+    use super::*;
+    use crate::camera::Projection;
+    use crate::world::{Light, Material, RenderMesh};
+
+    /// A world of `n` triangles in a row, lit by `lights` suns, its one material a mirror
+    /// or not.
+    fn world(n: u32, lights: usize, mirror: bool) -> World {
+        let positions: Vec<DVec3> = (0..n)
+            .flat_map(|k| {
+                let x = f64::from(k);
+                [
+                    DVec3::new(x, 0.0, 0.0),
+                    DVec3::new(x + 0.9, 0.0, 0.0),
+                    DVec3::new(x, 0.9, 0.0),
+                ]
+            })
+            .collect();
+        let triangles: Vec<[u32; 3]> = (0..n).map(|k| [3 * k, 3 * k + 1, 3 * k + 2]).collect();
+        World {
+            meshes: vec![RenderMesh::plain(&positions, &triangles, 0)],
+            materials: vec![Material {
+                mirror: if mirror { 0.5 } else { 0.0 },
+                ..Material::default()
+            }],
+            lights: vec![
+                Light::Directional {
+                    direction: -DVec3::Z,
+                    color: [1.0; 3],
+                    intensity: 1.0,
+                };
+                lights
+            ],
+            ..World::default()
+        }
+    }
+
+    #[test]
+    fn a_frame_of_few_rays_a_triangle_gets_the_quick_tree() {
+        let mut camera = Camera::new(
+            DVec3::new(0.0, 0.0, 5.0),
+            DVec3::ZERO,
+            DVec3::Y,
+            Projection::Pinhole { fov_y_deg: 40.0 },
+            64,
+            48,
+        )
+        .unwrap();
+        // 3072 pixels; two samples a side make four rays a pixel, and a light doubles them.
+        camera.samples = 2;
+        assert_eq!(frame_rays(&world(1, 1, false), &camera), 3072 * 4 * 2);
+        // A mirror: every bounce again (two at most by default, so three rounds).
+        assert_eq!(frame_rays(&world(1, 1, true), &camera), 3072 * 4 * 2 * 3);
+        // Two rays a triangle is where the frame's tree begins.
+        let at = (3072 * 4 * 2 / 2) as u32;
+        assert!(!quick_tree(&world(at, 1, false), &camera));
+        assert!(quick_tree(&world(at + 1, 1, false), &camera));
+        assert!(!quick_tree(&world(at + 1, 1, true), &camera));
+        // Either tree gives the same hits.
+        let w = world(300, 1, false);
+        let (quick, frame) = (
+            TracedWorld::built(w.clone(), true),
+            TracedWorld::built(w, false),
+        );
+        for k in 0..300 {
+            let o = frame.to_local(DVec3::new(f64::from(k) + 0.2, 0.2, 1.0));
+            let hit = |t: &TracedWorld| {
+                t.intersect(o, -Vec3::Z, 0.0, f32::INFINITY)
+                    .map(|h| (h.triangle, h.t))
+            };
+            assert_eq!(hit(&quick), hit(&frame));
+            assert_eq!(hit(&frame).map(|h| h.0), Some(k), "ray {k}");
+        }
     }
 }
