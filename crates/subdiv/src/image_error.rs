@@ -558,7 +558,7 @@ mod tests {
         let h = r.hierarchy();
         let (mut patch, mut scratch) = (Patch::default(), Vec::new());
         let (mut compared, mut tighter) = (0, 0);
-        for (t, tri) in h.leaves() {
+        for (t, _) in h.leaves() {
             let Some(p) = h.parent(t) else { continue };
             if patch.gather(h, t) || !patch.gather(h, p) {
                 continue;
