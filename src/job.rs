@@ -491,8 +491,14 @@ fn world_of(scene: &Scene, tessellations: &[Tessellation], plans: &[Plan]) -> Wo
     }
 }
 
-/// Step 4: the BVH over the world and the traced frame.
-pub fn trace(world: World, camera: &Camera, times: &mut PhaseTimes, progress: &Progress) -> Film {
+/// Step 4: the BVH over the world and the traced frame; and whether the BVH is the quick
+/// tree (`TracedWorld::for_frame`).
+pub fn trace(
+    world: World,
+    camera: &Camera,
+    times: &mut PhaseTimes,
+    progress: &Progress,
+) -> (Film, bool) {
     let triangles: usize = world.meshes.iter().map(|m| m.triangles.len()).sum();
     let phase = progress.phase(format!("bvh over {triangles} triangles"));
     let t0 = Instant::now();
@@ -502,7 +508,7 @@ pub fn trace(world: World, camera: &Camera, times: &mut PhaseTimes, progress: &P
     let t1 = Instant::now();
     let film = traced.render_with(camera, &progress.tiles());
     times.trace = t1.elapsed().as_secs_f64();
-    film
+    (film, traced.quick_tree())
 }
 
 /// A scene's objects as triangles (steps 1 to 3), with what they cost.
@@ -672,7 +678,7 @@ pub fn run_with(
         drop(tessellations);
         Vec::new()
     };
-    let film = trace(world, &camera, &mut times, progress);
+    let (film, quick_tree) = trace(world, &camera, &mut times, progress);
     let covered = film.pixels.iter().filter(|p| p.mesh.is_some()).count();
     let triangles: usize = objects.iter().map(|o| o.triangles).sum();
     let stats = RenderStats {
@@ -691,6 +697,7 @@ pub fn run_with(
             0.0
         },
         times,
+        bvh_tree: if quick_tree { "quick" } else { "frame" }.to_string(),
         visibility,
         peak_memory_bytes: peak_memory_bytes(),
         memory_budget_bytes: budget.bytes,

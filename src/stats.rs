@@ -130,6 +130,9 @@ pub struct RenderStats {
     pub triangles_per_covered_pixel: f64,
     /// Seconds per phase.
     pub times: PhaseTimes,
+    /// The BVH the frame was traced through: `quick` where the frame has fewer than two
+    /// rays a triangle (built in about 70 % of the time), else `frame`.
+    pub bvh_tree: String,
     /// Visibility culling, where the render culls what lies behind the first surface.
     pub visibility: Option<VisibilityStats>,
     /// Peak resident memory of the process in bytes (Linux `VmHWM`), if known.

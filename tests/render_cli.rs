@@ -314,3 +314,39 @@ fn culling_what_lies_behind_the_first_surface_changes_no_pixel() {
         triangles(&without)
     );
 }
+
+#[test]
+fn a_frame_of_few_rays_a_triangle_is_traced_through_the_quick_tree() {
+    // The bunny subdivided once (14 696 triangles) under its one light: a frame traces a
+    // ray per pixel and a shadow ray each, so 80×60 (9 600 rays) is below two rays a
+    // triangle and 160×120 (38 400) above.
+    let dir = scratch("bvh-tree");
+    let scene = root().join("data/scenes/bunny.toml");
+    let tree = |w: u32, h: u32| {
+        let (out, stats) = (dir.join(format!("{w}.png")), dir.join(format!("{w}.json")));
+        let o = subtrace(&[
+            "render",
+            scene.to_str().unwrap(),
+            "--set",
+            "subdivision.mode=\"uniform\"",
+            "--set",
+            "subdivision.levels=1",
+            "--set",
+            &format!("output.width={w}"),
+            "--set",
+            &format!("output.height={h}"),
+            "-o",
+            out.to_str().unwrap(),
+            "--stats",
+            stats.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+        assert_eq!(s["triangles"].as_u64(), Some(14_696));
+        s["bvh_tree"].as_str().unwrap().to_string()
+    };
+    assert_eq!(tree(80, 60), "quick");
+    assert_eq!(tree(160, 120), "frame");
+    std::fs::remove_dir_all(&dir).ok();
+}

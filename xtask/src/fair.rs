@@ -202,6 +202,7 @@ mod tests {
                 trace: 1.0,
                 ..PhaseTimes::default()
             },
+            bvh_tree: "frame".into(),
             visibility: None,
             peak_memory_bytes: None,
             memory_budget_bytes: 0,

@@ -330,6 +330,7 @@ mod tests {
             covered_pixels: 0,
             triangles_per_covered_pixel: 0.0,
             times: PhaseTimes::default(),
+            bvh_tree: "frame".into(),
             visibility: None,
             peak_memory_bytes: None,
             memory_budget_bytes: 0,

@@ -33,7 +33,7 @@ fn frame_rays(world: &World, camera: &Camera) -> u64 {
 
 /// Whether a frame of `camera` traces too few rays through `world` to pay for the frame's
 /// tree ([`QUICK_BELOW_RAYS_PER_TRIANGLE`]).
-fn quick_tree(world: &World, camera: &Camera) -> bool {
+fn wants_quick_tree(world: &World, camera: &Camera) -> bool {
     let triangles: u64 = world.meshes.iter().map(|m| m.triangles.len() as u64).sum();
     frame_rays(world, camera) < QUICK_BELOW_RAYS_PER_TRIANGLE * triangles
 }
@@ -56,6 +56,8 @@ pub struct TracedWorld {
     /// The local frame: `local = (world − centre) / scale`.
     centre: glam::DVec3,
     scale: f64,
+    /// Whether the BVH is the quick tree ([`TracedWorld::for_frame`]).
+    quick: bool,
 }
 
 /// A ray's closest surface hit.
@@ -88,7 +90,7 @@ impl TracedWorld {
     /// times the mirror bounces when a material reflects), the tree is built in about 70 %
     /// of the time and traces as fast within the noise; otherwise as [`TracedWorld::new`].
     pub fn for_frame(world: World, camera: &Camera) -> Self {
-        let quick = quick_tree(&world, camera);
+        let quick = wants_quick_tree(&world, camera);
         Self::built(world, quick)
     }
 
@@ -153,6 +155,7 @@ impl TracedWorld {
             local,
             centre,
             scale,
+            quick,
         }
     }
 
@@ -160,6 +163,12 @@ impl TracedWorld {
     fn owner(&self, t: u32) -> (u32, u32) {
         let m = self.firsts.partition_point(|&f| f <= t) - 1;
         (m as u32, t - self.firsts[m])
+    }
+
+    /// Whether the BVH was built as the quick tree, for a frame of few rays a triangle
+    /// ([`TracedWorld::for_frame`]).
+    pub fn quick_tree(&self) -> bool {
+        self.quick
     }
 
     /// A world point in the local frame.
@@ -271,9 +280,11 @@ mod tests {
         assert_eq!(frame_rays(&world(1, 1, true), &camera), 3072 * 4 * 2 * 3);
         // Two rays a triangle is where the frame's tree begins.
         let at = (3072 * 4 * 2 / 2) as u32;
-        assert!(!quick_tree(&world(at, 1, false), &camera));
-        assert!(quick_tree(&world(at + 1, 1, false), &camera));
-        assert!(!quick_tree(&world(at + 1, 1, true), &camera));
+        assert!(!wants_quick_tree(&world(at, 1, false), &camera));
+        assert!(wants_quick_tree(&world(at + 1, 1, false), &camera));
+        assert!(!wants_quick_tree(&world(at + 1, 1, true), &camera));
+        assert!(TracedWorld::for_frame(world(at + 1, 1, false), &camera).quick_tree());
+        assert!(!TracedWorld::for_frame(world(at, 1, false), &camera).quick_tree());
         // Either tree gives the same hits.
         let w = world(300, 1, false);
         let (quick, frame) = (
