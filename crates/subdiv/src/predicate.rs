@@ -305,17 +305,69 @@ pub(crate) fn faces_away(
 
 /// The ray subsets of the triangles whose children may still need them: the selected
 /// leaves of the last pass, and the ancestors recomputed on demand.
+///
+/// The selected leaves' subsets are a list in the order of their ids, found through a
+/// table over the ids from the first to the last: no hashing for the millions a large
+/// pass keeps, on one thread whatever the pool. Against a map of them all, the bunny's
+/// predicate at 1080p (paper criterion) took 3.66–3.82 s instead of 4.12–4.57 s on one
+/// thread, 2.10–2.34 s instead of 2.51–2.75 s on two (three alternating runs each). The
+/// ancestors, few, are in a map.
 #[derive(Debug)]
 pub(crate) struct RaySubsets<R> {
     root: R,
-    subsets: FxHashMap<u32, Option<R>>,
+    /// The first selected leaf's id.
+    first: u32,
+    /// For each id from `first` on, its place in `kept`, or [`NONE`].
+    place: Vec<u32>,
+    /// The selected leaves' subsets.
+    kept: Vec<R>,
+    /// The ancestors' subsets, `None` where no ray reaches them.
+    ancestors: FxHashMap<u32, Option<R>>,
 }
 
 impl<R: RaySet> RaySubsets<R> {
     fn new(root: R) -> Self {
         Self {
             root,
-            subsets: FxHashMap::default(),
+            first: 0,
+            place: Vec::new(),
+            kept: Vec::new(),
+            ancestors: FxHashMap::default(),
+        }
+    }
+
+    /// The subset kept for `t`: `Some(None)` where no ray reaches it, `None` if none is
+    /// kept.
+    fn get(&self, t: u32) -> Option<Option<&R>> {
+        let place = t
+            .checked_sub(self.first)
+            .and_then(|k| self.place.get(k as usize))
+            .filter(|&&p| p != NONE);
+        match place {
+            Some(&p) => Some(Some(&self.kept[p as usize])),
+            None => self.ancestors.get(&t).map(Option::as_ref),
+        }
+    }
+
+    /// Keeps the subsets of `selected` in place of every other.
+    fn keep(&mut self, selected: Vec<(u32, R)>) {
+        self.ancestors.clear();
+        self.kept.clear();
+        self.place.clear();
+        if selected.is_empty() {
+            return;
+        }
+        let mut selected = selected;
+        if !selected.is_sorted_by_key(|s| s.0) {
+            selected.sort_unstable_by_key(|s| s.0);
+        }
+        let (first, last) = (selected[0].0, selected[selected.len() - 1].0);
+        self.first = first;
+        self.place.resize((last - first + 1) as usize, NONE);
+        self.kept.reserve(selected.len());
+        for (t, sub) in selected {
+            self.place[(t - first) as usize] = self.kept.len() as u32;
+            self.kept.push(sub);
         }
     }
 
@@ -324,13 +376,13 @@ impl<R: RaySet> RaySubsets<R> {
     fn of_parent(&self, h: &Hierarchy, t: u32) -> Option<R> {
         match h.parent(t) {
             None => Some(self.root.clone()),
-            Some(p) => self.subsets.get(&p).cloned().flatten(),
+            Some(p) => self.get(p).flatten().cloned(),
         }
     }
 
     /// Computes (and keeps) the ray subset of `t` and of its ancestors as needed.
     fn ensure(&mut self, h: &Hierarchy, t: u32, patch: &mut Patch) {
-        if self.subsets.contains_key(&t) {
+        if self.get(t).is_some() {
             return;
         }
         if let Some(p) = h.parent(t) {
@@ -339,7 +391,7 @@ impl<R: RaySet> RaySubsets<R> {
         let sub = self
             .of_parent(h, t)
             .and_then(|r| r.restrict(&leaf_volume_with(h, t, patch)));
-        self.subsets.insert(t, sub);
+        self.ancestors.insert(t, sub);
     }
 }
 
@@ -486,20 +538,18 @@ impl<R: RaySet> Predicate<R> {
             .collect_into_vec(&mut evaluated);
         // Only the selected leaves' subsets are needed again (by their children); the
         // others are recomputed from the root if a leaf is split later.
-        self.rays.subsets.clear();
-        self.rays
-            .subsets
-            .reserve(evaluated.iter().flatten().count());
+        let mut kept = Vec::with_capacity(evaluated.iter().flatten().count());
         let mut out = Selection::default();
         for (&t, sub) in big.iter().zip(evaluated) {
             let Some(sub) = sub else { continue };
             if h.tris[t as usize].level < max_level {
                 out.selected.push(t);
-                self.rays.subsets.insert(t, Some(sub));
+                kept.push((t, sub));
             } else {
                 out.held_at_max_level += 1;
             }
         }
+        self.rays.keep(kept);
         out
     }
 }
@@ -510,6 +560,41 @@ mod tests {
     use crate::{AdaptiveOptions, AdaptiveRefiner, Creases, EverythingView, refine_uniform};
     use subtrace_fixtures as fx;
     use subtrace_mesh::{BuildOptions, FaceId, HalfEdgeMesh};
+
+    /// A ray set that only carries a tag.
+    #[derive(Clone, Debug, PartialEq)]
+    struct Tag(u32);
+
+    impl RaySet for Tag {
+        fn restrict(&self, _: &BoundingVolume) -> Option<Self> {
+            Some(self.clone())
+        }
+    }
+
+    #[test]
+    fn kept_subsets_are_found_by_id_whatever_their_order() {
+        let mut r = RaySubsets::new(Tag(0));
+        r.keep(vec![(40, Tag(1)), (7, Tag(2)), (1000, Tag(3))]);
+        assert_eq!(r.get(7), Some(Some(&Tag(2))));
+        assert_eq!(r.get(40), Some(Some(&Tag(1))));
+        assert_eq!(r.get(1000), Some(Some(&Tag(3))));
+        for t in [0, 6, 8, 999, 1001, u32::MAX] {
+            assert_eq!(r.get(t), None, "{t}");
+        }
+        // Ancestors beside them, with or without rays.
+        r.ancestors.insert(5, None);
+        r.ancestors.insert(41, Some(Tag(4)));
+        assert_eq!(r.get(5), Some(None));
+        assert_eq!(r.get(41), Some(Some(&Tag(4))));
+        // Keeping anew forgets everything before.
+        r.keep(vec![(3, Tag(5))]);
+        assert_eq!(r.get(3), Some(Some(&Tag(5))));
+        for t in [5, 7, 41] {
+            assert_eq!(r.get(t), None, "{t}");
+        }
+        r.keep(Vec::new());
+        assert_eq!(r.get(3), None);
+    }
 
     #[test]
     fn a_leaf_found_back_facing_faces_away_three_levels_deeper() {
