@@ -131,7 +131,7 @@ pub struct RenderStats {
     /// Seconds per phase.
     pub times: PhaseTimes,
     /// The BVH the frame was traced through: `quick` where the frame has fewer than two
-    /// rays a triangle (built in about 70 % of the time), else `frame`.
+    /// rays a triangle (built in 70–85 % of the time), else `frame`.
     pub bvh_tree: String,
     /// Visibility culling, where the render culls what lies behind the first surface.
     pub visibility: Option<VisibilityStats>,

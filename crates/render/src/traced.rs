@@ -9,7 +9,7 @@ use crate::camera::Camera;
 use crate::world::World;
 
 /// A frame whose rays number fewer than this many per triangle is traced through a tree
-/// built in about 70 % of the time (PLOC's shortest search, no reinsertion). Bunny
+/// built in 70–85 % of the time (PLOC's shortest search, no reinsertion). Bunny
 /// 1920×1080, paper criterion (13 M triangles), one sample (0.3 rays a triangle): the BVH
 /// phase 7.1 -> 5.2 s on one thread and 4.1–4.4 -> 3.4–3.7 s on two, the trace the same
 /// within noise (1.20–1.31 s and 1.21–1.22 s); nine samples (2.9 rays a triangle): the
@@ -87,7 +87,7 @@ impl TracedWorld {
 
     /// Builds the BVH over every mesh of `world` for a frame of `camera`: with fewer than
     /// two of the frame's rays a triangle (its samples, and one shadow ray each per light,
-    /// times the mirror bounces when a material reflects), the tree is built in about 70 %
+    /// times the mirror bounces when a material reflects), the tree is built in 70–85 %
     /// of the time and traces as fast within the noise; otherwise as [`TracedWorld::new`].
     pub fn for_frame(world: World, camera: &Camera) -> Self {
         let quick = wants_quick_tree(&world, camera);

@@ -329,3 +329,33 @@ impl AdaptiveRefiner {
         Tessellation::of(&self.growth.hierarchy)
     }
 }
+
+/// A Loop refiner of `soup` after `splits` draws of a random triangle (seeded by `seed`),
+/// each one a leaf split with its closure (a test's hierarchy of mixed levels).
+#[cfg(test)]
+pub(crate) fn randomly_split_refiner(
+    soup: &subtrace_fixtures::Soup,
+    splits: usize,
+    seed: u64,
+) -> AdaptiveRefiner {
+    let (mesh, _) = HalfEdgeMesh::build(
+        &soup.positions,
+        &soup.triangles,
+        &subtrace_mesh::BuildOptions::default(),
+    )
+    .unwrap();
+    let mut r = AdaptiveRefiner::new(
+        &mesh,
+        Scheme::Loop,
+        &Creases::none(),
+        AdaptiveOptions::default(),
+    );
+    let mut rng = subtrace_fixtures::Rng::new(seed);
+    for _ in 0..splits {
+        let pick = (rng.next_u64() % r.hierarchy().num_tris() as u64) as u32;
+        if r.hierarchy().tris[pick as usize].is_leaf() {
+            r.split_leaf(pick).expect("a leaf splits");
+        }
+    }
+    r
+}

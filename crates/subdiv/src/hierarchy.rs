@@ -416,20 +416,17 @@ impl Hierarchy {
         self.family(t).map_or(t, |f| f.base)
     }
 
-    /// The family of child `t`, `None` for a base triangle.
+    /// The family of child `t`, `None` for a base triangle. (An id past the last triangle
+    /// is past the last family too: the index panics.)
     #[inline]
     fn family(&self, t: u32) -> Option<&Family> {
-        assert!(
-            (t as usize) < self.tris.len(),
-            "triangle {t} does not exist"
-        );
         let k = t.checked_sub(self.base_tris)?;
         Some(&self.families[(k / 4) as usize])
     }
 
     /// Appends the four children of leaf `t`, corner by corner of the canonical split, and
     /// makes them `t`'s children (their links are still to be made).
-    pub(crate) fn push_children(&mut self, t: u32, children: [Tri; 4]) -> u32 {
+    pub(crate) fn push_children(&mut self, t: u32, children: [Tri; 4]) {
         let first = self.tris.len() as u32;
         debug_assert!(
             (first - self.base_tris).is_multiple_of(4),
@@ -441,7 +438,6 @@ impl Hierarchy {
         });
         self.tris.extend(children);
         self.tris[t as usize].child = first;
-        first
     }
 
     /// The position of level vertex `lv` (crate-internal: `lv` must exist).
@@ -668,29 +664,14 @@ impl Hierarchy {
 #[cfg(test)]
 mod tests {
     use subtrace_fixtures as fx;
-    use subtrace_mesh::{BuildOptions, HalfEdgeMesh};
 
     use super::*;
-    use crate::{AdaptiveOptions, AdaptiveRefiner};
+    use crate::adaptive::randomly_split_refiner;
 
     /// A hierarchy of a perturbed icosphere after 80 random splits (with their closures).
     fn randomly_split() -> Hierarchy {
         let soup = fx::perturbed(fx::icosphere(1), 7, 0.1);
-        let (mesh, _) =
-            HalfEdgeMesh::build(&soup.positions, &soup.triangles, &BuildOptions::default())
-                .unwrap();
-        let mut r = AdaptiveRefiner::new(
-            &mesh,
-            Scheme::Loop,
-            &Creases::none(),
-            AdaptiveOptions::default(),
-        );
-        let mut rng = fx::Rng::new(11);
-        for _ in 0..80 {
-            let pick = (rng.next_u64() % r.hierarchy().num_tris() as u64) as u32;
-            r.split_leaf(pick);
-        }
-        r.hierarchy().clone()
+        randomly_split_refiner(&soup, 80, 11).hierarchy().clone()
     }
 
     #[test]

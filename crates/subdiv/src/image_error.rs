@@ -527,9 +527,8 @@ impl NormalCone {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{AdaptiveOptions, AdaptiveRefiner, Creases};
+    use crate::adaptive::randomly_split_refiner;
     use subtrace_fixtures as fx;
-    use subtrace_mesh::{BuildOptions, HalfEdgeMesh};
 
     #[test]
     fn a_leaf_bounded_from_its_parents_ring_is_bounded_over_its_own_part_of_it() {
@@ -537,24 +536,7 @@ mod tests {
         // the parent's fans, over the grandchildren's rings around the child's own corners
         // (its safety against deep subdivision is `tests/bounds.rs`). It is never looser
         // than the bound over the whole parent, and mostly tighter.
-        let soup = fx::perturbed(fx::icosphere(2), 5, 0.1);
-        let (mesh, _) =
-            HalfEdgeMesh::build(&soup.positions, &soup.triangles, &BuildOptions::default())
-                .unwrap();
-        let mut r = AdaptiveRefiner::new(
-            &mesh,
-            Scheme::Loop,
-            &Creases::none(),
-            AdaptiveOptions::default(),
-        );
-        let mut rng = fx::Rng::new(3);
-        for _ in 0..60 {
-            let n = r.hierarchy().num_tris() as u64;
-            let pick = (rng.next_u64() % n) as u32;
-            if r.hierarchy().tris[pick as usize].is_leaf() {
-                r.split_leaf(pick).unwrap();
-            }
-        }
+        let r = randomly_split_refiner(&fx::perturbed(fx::icosphere(2), 5, 0.1), 60, 3);
         let h = r.hierarchy();
         let (mut patch, mut scratch) = (Patch::default(), Vec::new());
         let (mut compared, mut tighter) = (0, 0);

@@ -453,13 +453,14 @@ impl<R: RaySet> Predicate<R> {
             })
             .collect();
         // Ray subsets of parents that were split without being evaluated.
-        let mut last = NONE;
+        let mut last = None;
         let mut patch = Patch::default();
         for &t in &big {
-            let p = h.parent(t).unwrap_or(NONE);
-            if p != NONE && p != last {
+            if let Some(p) = h.parent(t)
+                && last != Some(p)
+            {
                 self.rays.ensure(h, p, &mut patch);
-                last = p;
+                last = Some(p);
             }
         }
         let rays = &self.rays;
