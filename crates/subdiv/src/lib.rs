@@ -29,6 +29,7 @@
 //! | [`image_error`] | the error criterion of `P`: geometric, shading and terminator bounds |
 //! | `local_area` (private) | `D(t)` and the existence rule's recursive closure |
 //! | `split` (private) | the split of one leaf |
+//! | `split_run` (private) | the splits of a run of leaves prepared ahead, at once: ids in one serial pass, records in parallel |
 //! | [`adaptive`] | [`AdaptiveRefiner`]: the passes, their options and statistics |
 //! | [`enclosure`] | [`Enclosure`]: the leaves' tessellation and the volumes that hold whatever later passes make of them |
 //! | [`tessellation`] | [`Tessellation`]: watertight triangles at limit positions with normals, levels, base ids |
@@ -67,6 +68,7 @@ pub mod neighbourhood;
 pub mod predicate;
 pub mod scheme;
 mod split;
+mod split_run;
 mod star;
 pub mod stencil;
 pub mod tessellation;

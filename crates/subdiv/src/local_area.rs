@@ -179,25 +179,33 @@ impl Growth {
         // Q is in a deterministic order (selected leaves in order, their fans in order).
         self.unmark(&q);
         counts.split = q.len();
-        // In Q's order, each leaf split with its points made ahead, in parallel, a chunk at
-        // a time; where they were not made (its fans incomplete then), its closure and split
-        // as they come.
+        // In Q's order, a chunk at a time, its leaves' points made ahead in parallel and
+        // each run of leaves that have them split at once (`split_run.rs`); where they were
+        // not made (its fans incomplete then), its closure and split as they come.
         let mut points = Vec::new();
         for chunk in q.chunks(chunk_of(q.len())) {
             if ahead > 0 {
                 self.prepare(chunk, &mut points);
             }
+            let mut run = Vec::new();
             for (k, &u) in chunk.iter().enumerate() {
                 if !self.hierarchy.tris[u as usize].is_leaf() {
                     continue;
                 }
-                let stopped = match points.get(k) {
-                    Some(Some(p)) => self.split_with(u, p),
-                    _ => self.ensure_fans(u, &mut counts.closure) || self.split_gathered(u),
+                if let Some(Some(p)) = points.get(k) {
+                    run.push((u, p));
+                    continue;
+                }
+                let stopped = self.split_run(&run) || {
+                    run.clear();
+                    self.ensure_fans(u, &mut counts.closure) || self.split_gathered(u)
                 };
                 if stopped {
                     return (counts, true);
                 }
+            }
+            if self.split_run(&run) {
+                return (counts, true);
             }
         }
         (counts, false)
@@ -268,25 +276,35 @@ mod tests {
     }
 
     #[test]
-    fn leaves_prepared_ahead_in_chunks_of_three_split_as_one_at_a_time() {
+    fn leaves_prepared_ahead_and_split_in_runs_split_as_one_at_a_time() {
         // With chunks of three, most neighbours of a leaf are in another chunk (split
         // already, or not yet) or earlier in its own: every case of which edge points a
-        // prepared split must make. An eye near the surface refines to mixed levels, so
+        // prepared split must make. Runs of prepared leaves split at once must give out the
+        // same ids and links as the splits one at a time. An eye near the surface refines to mixed levels, so
         // the closure splits coarser leaves between prepared ones. Two threads, or nothing
         // is prepared ahead.
+        // The cube's edges are creases: their edge points have sides.
         let soups = [
-            ("torus", fx::perturbed(fx::torus(12, 8), 7, 0.1)),
-            ("grid", fx::perturbed(fx::grid(6, 6), 8, 0.1)),
+            ("torus", fx::perturbed(fx::torus(12, 8), 7, 0.1), None),
+            ("grid", fx::perturbed(fx::grid(6, 6), 8, 0.1), None),
+            (
+                "creased cube",
+                fx::perturbed(fx::cube(), 9, 0.05),
+                Some(60.0),
+            ),
         ];
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(2)
             .build()
             .unwrap();
         let mut closures = 0;
-        for (name, soup) in soups {
+        let mut sided = 0;
+        for (name, soup, crease_angle) in soups {
             let (mesh, _) =
                 HalfEdgeMesh::build(&soup.positions, &soup.triangles, &BuildOptions::default())
                     .unwrap();
+            let creases =
+                crease_angle.map_or_else(Creases::none, |a| Creases::by_dihedral_angle(&mesh, a));
             for (scheme, local_areas) in [
                 (Scheme::Loop, true),
                 (Scheme::Loop, false),
@@ -300,7 +318,7 @@ mod tests {
                             local_areas,
                             ..AdaptiveOptions::default()
                         };
-                        let mut r = AdaptiveRefiner::new(&mesh, scheme, &Creases::none(), options);
+                        let mut r = AdaptiveRefiner::new(&mesh, scheme, &creases, options);
                         r.growth.prepare_chunk = chunk;
                         let stats = r.refine(&SpeckleView {
                             eye: DVec3::from(soup.positions[0]) + DVec3::splat(0.05),
@@ -311,16 +329,30 @@ mod tests {
                         let closure: usize = stats.iterations.iter().map(|i| i.closure).sum();
                         let levels: std::collections::BTreeSet<u8> =
                             h.leaves().map(|(_, t)| t.level()).collect();
-                        let made = (h.tris.clone(), h.level_vertices.clone(), h.vertices.clone());
+                        let mut sides: Vec<_> =
+                            h.sides.iter().map(|(&v, s)| (v, s.clone())).collect();
+                        sides.sort_by_key(|&(v, _)| v);
+                        let made = (
+                            h.tris.clone(),
+                            h.level_vertices.clone(),
+                            h.vertices.clone(),
+                            h.families.clone(),
+                            sides,
+                        );
                         (made, closure, levels.len())
                     })
                 };
                 let (serial, closure, levels) = run(0);
-                let (prepared, ..) = run(3);
-                assert!(
-                    serial == prepared,
-                    "{name} {scheme:?}: the hierarchies differ"
-                );
+                sided += serial.4.len();
+                // Chunks of 3 leave runs of one or two; larger ones make long runs whose
+                // leaves share edges and corners with each other.
+                for chunk in [3, 64, 4096] {
+                    let (prepared, ..) = run(chunk);
+                    assert!(
+                        serial == prepared,
+                        "{name} {scheme:?}, chunks of {chunk}: the hierarchies differ"
+                    );
+                }
                 assert!(
                     serial.0.len() > 3_000 && levels >= 3,
                     "{name} {scheme:?}: {} triangles, {levels} levels",
@@ -330,5 +362,6 @@ mod tests {
             }
         }
         assert!(closures > 100, "{closures} closure splits in all");
+        assert!(sided > 100, "{sided} vertices with sides in all");
     }
 }

@@ -63,19 +63,8 @@ impl Growth {
         self.grown(t)
     }
 
-    /// Splits leaf `t` with its points made beforehand ([`Splitter::split_with`]). Returns
-    /// `true` (and splits nothing) if the split would take the leaves beyond
-    /// `max_triangles`.
-    pub(crate) fn split_with(&mut self, t: u32, points: &NextLevel) -> bool {
-        if self.leaves + 3 > self.max_triangles {
-            return true;
-        }
-        self.splitter.split_with(&mut self.hierarchy, t, points);
-        self.grown(t)
-    }
-
     /// The points of the splits of `chunk`'s leaves, made in parallel from the hierarchy as
-    /// it is now, for [`Growth::split_with`] in `chunk`'s order: `None` for a triangle that
+    /// it is now, for [`Growth::split_run`] in `chunk`'s order: `None` for a triangle that
     /// is no leaf or whose fans are incomplete (its closure must split others first). A
     /// leaf's fans, once complete, are what they will be when its turn comes (splits only
     /// add finer triangles), so the points are those its serial split would make. The
@@ -216,24 +205,35 @@ impl Splitter {
         id
     }
 
+    /// The sides of the new edge point of edge `j` of leaf `t` (`tri`): on a tagged crease
+    /// inside the mesh it has a side in each base triangle beside it, with (Loop) its
+    /// sides' normals from `points`; `None` elsewhere.
+    pub(crate) fn edge_sides(
+        h: &Hierarchy,
+        t: u32,
+        tri: &Tri,
+        j: usize,
+        points: &NextLevel,
+    ) -> Option<Sides> {
+        if tri.crease & (1 << j) == 0 || tri.is_boundary(j) {
+            return None;
+        }
+        let (n, _) = tri.neighbour(j)?;
+        // Loop's sides' normals; the butterfly's tessellation averages each side's faces.
+        let normals = points.sides[j].map_or_else(Vec::new, Vec::from);
+        let of_base = vec![(h.base(t), 0), (h.base(n), 1)];
+        Some(Sides { of_base, normals })
+    }
+
     /// The new edge point of edge `j` of leaf `tri` (no split neighbour made it), with its
     /// limit position and normal from `points` (and, for Loop, its sides' normals on a
     /// tagged crease).
     fn edge(h: &mut Hierarchy, t: u32, tri: &Tri, j: usize, points: &NextLevel) -> u32 {
         let vertex = h.vertices.len() as u32;
-        // On a tagged crease inside the mesh, the edge point has a side in each base
-        // triangle beside it.
-        let other_base = (tri.crease & (1 << j) != 0 && !tri.is_boundary(j))
-            .then(|| tri.neighbour(j))
-            .flatten()
-            .map(|(n, _)| h.base(n));
         let pos = points.edges[j];
         let (limit, normal) = points.limits[j].expect("the limits of every new edge point");
-        if let Some(other) = other_base {
-            // Loop's sides' normals; the butterfly's tessellation averages each side's faces.
-            let normals = points.sides[j].map_or_else(Vec::new, Vec::from);
-            let of_base = vec![(h.base(t), 0), (other, 1)];
-            h.sides.insert(vertex, Sides { of_base, normals });
+        if let Some(sides) = Self::edge_sides(h, t, tri, j, points) {
+            h.sides.insert(vertex, sides);
         }
         h.vertices.push(Vertex {
             level: tri.level + 1,
