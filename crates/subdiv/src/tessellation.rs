@@ -7,6 +7,8 @@
 
 use glam::DVec3;
 
+use std::sync::atomic::{AtomicU32, Ordering};
+
 use rayon::prelude::*;
 use rustc_hash::FxHashMap;
 
@@ -66,41 +68,54 @@ impl Tessellation {
             .enumerate()
             .map(|(k, tris)| triangulate(h, k * CHUNK, tris))
             .collect();
-        let mut out = Tessellation::default();
-        let mut index = vec![NONE; h.vertices.len()];
+        let (order, number) = number_vertices(h, &chunks);
+        let (positions, normals) = order
+            .par_iter()
+            .map(|&v| {
+                let v = &h.vertices[v as usize];
+                (v.limit, v.normal)
+            })
+            .unzip();
+        let mut out = Tessellation {
+            positions,
+            normals,
+            ..Tessellation::default()
+        };
         // Per output vertex, its identity if it has sides (NONE otherwise), where any has.
-        let mut sided = Vec::new();
-        if h.has_sides() {
-            sided.resize(h.vertices.len(), false);
-            for &v in h.sides.keys() {
-                sided[v as usize] = true;
-            }
-        }
-        let mut identity = Vec::new();
-        for chunk in &chunks {
-            for &v in &chunk.named {
-                if index[v as usize] == NONE {
-                    index[v as usize] = out.positions.len() as u32;
-                    out.positions.push(h.vertices[v as usize].limit);
-                    out.normals.push(h.vertices[v as usize].normal);
-                    if !sided.is_empty() {
-                        identity.push(if sided[v as usize] { v } else { NONE });
-                    }
+        let identity: Vec<u32> = if h.has_sides() {
+            order
+                .par_iter()
+                .map(|&v| if h.sides.contains_key(&v) { v } else { NONE })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        drop(order);
+        // The chunks' lists, concatenated in parallel into lists allocated zeroed (their
+        // pages are touched as they are written, each chunk freed once copied), the
+        // triangles renumbered on the way.
+        let lens: Vec<usize> = chunks.iter().map(|c| c.triangles.len()).collect();
+        let total = lens.iter().sum();
+        out.triangles = vec![[0; 3]; total];
+        out.levels = vec![0; total];
+        out.base = vec![0; total];
+        let mut leaves = vec![0; total];
+        let parts: Vec<_> = parts_of(&mut out.triangles, &lens)
+            .zip(parts_of(&mut out.levels, &lens))
+            .zip(parts_of(&mut out.base, &lens))
+            .zip(parts_of(&mut leaves, &lens))
+            .collect();
+        chunks
+            .into_par_iter()
+            .zip(parts)
+            .for_each(|(chunk, (((tris, levels), base), leaves))| {
+                for (t, c) in tris.iter_mut().zip(&chunk.triangles) {
+                    *t = c.map(|v| number[v as usize].load(Ordering::Relaxed));
                 }
-            }
-        }
-        let total: usize = chunks.iter().map(|c| c.triangles.len()).sum();
-        out.triangles.reserve_exact(total);
-        out.levels.reserve_exact(total);
-        out.base.reserve_exact(total);
-        let mut leaves = Vec::with_capacity(total);
-        for chunk in chunks {
-            leaves.extend(chunk.leaves);
-            out.triangles
-                .extend(chunk.triangles.iter().map(|t| t.map(|v| index[v as usize])));
-            out.levels.extend(chunk.levels);
-            out.base.extend(chunk.base);
-        }
+                levels.copy_from_slice(&chunk.levels);
+                base.copy_from_slice(&chunk.base);
+                leaves.copy_from_slice(&chunk.leaves);
+            });
         if h.scheme == Scheme::Butterfly {
             out.normals = gouraud_normals_of(&out.positions, &out.triangles);
         }
@@ -143,6 +158,85 @@ impl Tessellation {
         }
         (bad, misoriented)
     }
+}
+
+/// Numbers the vertices `chunks` name in the order they are first named (chunk by chunk,
+/// each in its order): returns the vertex ids in number order and, per vertex id, its
+/// number. On one thread in one pass; on more, in parallel with the numbers that pass
+/// gives: each vertex goes to the first chunk that names it (an atomic minimum), each chunk
+/// lists the vertices it is first to name, and a prefix sum over the chunks places each
+/// list. (The parallel way reads the names three times, and on one thread is slower.)
+fn number_vertices(h: &Hierarchy, chunks: &[Chunk]) -> (Vec<u32>, Vec<AtomicU32>) {
+    // Per vertex: its number; in the parallel way, first the first chunk naming it, then
+    // (once that chunk has listed it) the chunk's mark.
+    let slot: Vec<AtomicU32> = (0..h.vertices.len())
+        .into_par_iter()
+        .map(|_| AtomicU32::new(NONE))
+        .collect();
+    if rayon::current_num_threads() == 1 {
+        let mut order = Vec::new();
+        for &v in chunks.iter().flat_map(|c| &c.named) {
+            let s = &slot[v as usize];
+            if s.load(Ordering::Relaxed) == NONE {
+                s.store(order.len() as u32, Ordering::Relaxed);
+                order.push(v);
+            }
+        }
+        return (order, slot);
+    }
+    chunks.par_iter().enumerate().for_each(|(k, c)| {
+        let k = k as u32;
+        for &v in &c.named {
+            // Most names are not a vertex's first: a load tells, without a locked write.
+            let s = &slot[v as usize];
+            if s.load(Ordering::Relaxed) > k {
+                s.fetch_min(k, Ordering::Relaxed);
+            }
+        }
+    });
+    // A chunk marks what it lists, so a vertex it names twice is listed once; no other
+    // chunk takes a vertex it is first to name for its own.
+    const LISTED: u32 = 1 << 31;
+    assert!(
+        chunks.len() < LISTED as usize,
+        "chunk ids fit below the mark"
+    );
+    let firsts: Vec<Vec<u32>> = chunks
+        .par_iter()
+        .enumerate()
+        .map(|(k, c)| {
+            let k = k as u32;
+            let mut list = Vec::new();
+            for &v in &c.named {
+                if slot[v as usize].load(Ordering::Relaxed) == k {
+                    slot[v as usize].store(k | LISTED, Ordering::Relaxed);
+                    list.push(v);
+                }
+            }
+            list
+        })
+        .collect();
+    let mut offsets = Vec::with_capacity(firsts.len());
+    let mut next = 0u32;
+    for list in &firsts {
+        offsets.push(next);
+        next += list.len() as u32;
+    }
+    firsts.par_iter().zip(&offsets).for_each(|(list, &o)| {
+        for (i, &v) in list.iter().enumerate() {
+            slot[v as usize].store(o + i as u32, Ordering::Relaxed);
+        }
+    });
+    (firsts.concat(), slot)
+}
+
+/// `list` cut into consecutive parts of lengths `lens` (which sum to its length).
+fn parts_of<'a, T>(mut list: &'a mut [T], lens: &[usize]) -> impl Iterator<Item = &'a mut [T]> {
+    lens.iter().map(move |&n| {
+        let (part, rest) = std::mem::take(&mut list).split_at_mut(n);
+        list = rest;
+        part
+    })
 }
 
 /// [`Tessellation::normal_indices`] of `t`'s triangles (`identity`: per vertex, its vertex
@@ -253,4 +347,44 @@ fn triangulate(h: &Hierarchy, first: usize, tris: &[Tri]) -> Chunk {
         out.leaves.extend(std::iter::repeat_n(t, added));
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use subtrace_fixtures as fx;
+
+    use super::*;
+    use crate::adaptive::randomly_split_refiner;
+
+    #[test]
+    fn vertices_are_numbered_as_a_serial_pass_first_names_them() {
+        // A hierarchy of mixed levels, triangulated in small chunks so that many chunks
+        // name the same vertices; on one thread and on two (where the chunks race).
+        let r = randomly_split_refiner(&fx::perturbed(fx::torus(10, 6), 3, 0.1), 900, 5);
+        let h = r.hierarchy();
+        let chunks: Vec<Chunk> = (h.tris.chunks(37).enumerate())
+            .map(|(k, tris)| triangulate(h, k * 37, tris))
+            .collect();
+        assert!(chunks.len() > 50, "{} chunks", chunks.len());
+        let mut number = vec![NONE; h.vertices.len()];
+        let mut order = Vec::new();
+        for &v in chunks.iter().flat_map(|c| &c.named) {
+            if number[v as usize] == NONE {
+                number[v as usize] = order.len() as u32;
+                order.push(v);
+            }
+        }
+        for threads in [1, 2] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let (numbered, numbers) = pool.install(|| number_vertices(h, &chunks));
+            assert_eq!(numbered, order, "{threads} threads");
+            let numbers: Vec<u32> = numbers.into_iter().map(AtomicU32::into_inner).collect();
+            for &v in &order {
+                assert_eq!(numbers[v as usize], number[v as usize], "{threads} threads");
+            }
+        }
+    }
 }
