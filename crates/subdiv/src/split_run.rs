@@ -51,6 +51,10 @@ impl Growth {
     /// [`Growth::split_with`] one at a time would. Returns `true` if `max_triangles` stopped
     /// it (the leaves before the one that would pass it are split).
     pub(crate) fn split_run(&mut self, run: &[(u32, &NextLevel)]) -> bool {
+        if run.is_empty() {
+            // Nothing to ask the pool for (one thread splits every leaf as it comes).
+            return false;
+        }
         let room = self.max_triangles.saturating_sub(self.leaves) / 3;
         let n = run.len().min(room);
         let (plans, lvs, verts) = self.plan_run(&run[..n]);
