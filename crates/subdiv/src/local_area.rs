@@ -311,11 +311,12 @@ mod tests {
                 (Scheme::Butterfly, true),
                 (Scheme::Butterfly, false),
             ] {
-                let run = |chunk| {
+                let run = |chunk, max_triangles| {
                     pool.install(|| {
                         let options = AdaptiveOptions {
                             max_level: 5,
                             local_areas,
+                            max_triangles,
                             ..AdaptiveOptions::default()
                         };
                         let mut r = AdaptiveRefiner::new(&mesh, scheme, &creases, options);
@@ -338,19 +339,31 @@ mod tests {
                             h.vertices.clone(),
                             h.families.clone(),
                             sides,
+                            stats.stop,
+                            stats.leaves,
                         );
                         (made, closure, levels.len())
                     })
                 };
-                let (serial, closure, levels) = run(0);
+                let (serial, closure, levels) = run(0, usize::MAX);
                 sided += serial.4.len();
+                // A budget that stops a pass in the middle of a run.
+                let budget = serial.6 * 2 / 3 + 1;
+                let (stopped, ..) = run(0, budget);
+                assert_eq!(stopped.5, crate::StopReason::MaxTriangles);
+                assert!(stopped.6 + 3 > budget && stopped.6 <= budget);
                 // Chunks of 3 leave runs of one or two; larger ones make long runs whose
                 // leaves share edges and corners with each other.
                 for chunk in [3, 64, 4096] {
-                    let (prepared, ..) = run(chunk);
+                    let (prepared, ..) = run(chunk, usize::MAX);
                     assert!(
                         serial == prepared,
                         "{name} {scheme:?}, chunks of {chunk}: the hierarchies differ"
+                    );
+                    let (prepared, ..) = run(chunk, budget);
+                    assert!(
+                        stopped == prepared,
+                        "{name} {scheme:?}, chunks of {chunk}, {budget} triangles at most: the hierarchies differ"
                     );
                 }
                 assert!(
