@@ -21,6 +21,30 @@ fn scratch(name: &str) -> PathBuf {
     d
 }
 
+/// Renders the shipped bunny scene with `sets` (`--set` values) into `dir` as `{name}.png`
+/// with `{name}.json` stats; returns the image's path and the stats.
+fn render_bunny(dir: &Path, name: &str, sets: &[String]) -> (PathBuf, serde_json::Value) {
+    let scene = root().join("data/scenes/bunny.toml");
+    let (png, stats) = (
+        dir.join(format!("{name}.png")),
+        dir.join(format!("{name}.json")),
+    );
+    let mut args = vec!["render", scene.to_str().unwrap()];
+    for set in sets {
+        args.extend(["--set", set]);
+    }
+    args.extend([
+        "-o",
+        png.to_str().unwrap(),
+        "--stats",
+        stats.to_str().unwrap(),
+    ]);
+    let o = subtrace(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    (png, s)
+}
+
 fn png_size(p: &Path) -> (u32, u32) {
     let b = std::fs::read(p).unwrap();
     assert_eq!(&b[1..4], b"PNG", "{}", p.display());
@@ -265,29 +289,13 @@ fn culling_what_lies_behind_the_first_surface_changes_no_pixel() {
     // visibility culling on (the default) and off, the images are the same to the byte and
     // the culled render has fewer triangles (measured at 960×540: 150 k against 164 k).
     let dir = scratch("occluded");
-    let scene = root().join("data/scenes/bunny.toml");
     let render = |cull: bool| {
-        let (png, stats) = (
-            dir.join(format!("{cull}.png")),
-            dir.join(format!("{cull}.json")),
-        );
-        let o = subtrace(&[
-            "render",
-            scene.to_str().unwrap(),
-            "--set",
-            "output.width=960",
-            "--set",
-            "output.height=540",
-            "--set",
-            &format!("subdivision.cull_occluded={cull}"),
-            "-o",
-            png.to_str().unwrap(),
-            "--stats",
-            stats.to_str().unwrap(),
-        ]);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        let s: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+        let sets = [
+            "output.width=960".to_string(),
+            "output.height=540".to_string(),
+            format!("subdivision.cull_occluded={cull}"),
+        ];
+        let (png, s) = render_bunny(&dir, &cull.to_string(), &sets);
         (std::fs::read(&png).unwrap(), s)
     };
     let (culled, with) = render(true);
@@ -321,28 +329,14 @@ fn a_frame_of_few_rays_a_triangle_is_traced_through_the_quick_tree() {
     // ray per pixel and a shadow ray each, so 80×60 (9 600 rays) is below two rays a
     // triangle and 160×120 (38 400) above.
     let dir = scratch("bvh-tree");
-    let scene = root().join("data/scenes/bunny.toml");
     let tree = |w: u32, h: u32| {
-        let (out, stats) = (dir.join(format!("{w}.png")), dir.join(format!("{w}.json")));
-        let o = subtrace(&[
-            "render",
-            scene.to_str().unwrap(),
-            "--set",
-            "subdivision.mode=\"uniform\"",
-            "--set",
-            "subdivision.levels=1",
-            "--set",
-            &format!("output.width={w}"),
-            "--set",
-            &format!("output.height={h}"),
-            "-o",
-            out.to_str().unwrap(),
-            "--stats",
-            stats.to_str().unwrap(),
-        ]);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        let s: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+        let sets = [
+            "subdivision.mode=\"uniform\"".to_string(),
+            "subdivision.levels=1".to_string(),
+            format!("output.width={w}"),
+            format!("output.height={h}"),
+        ];
+        let (_, s) = render_bunny(&dir, &w.to_string(), &sets);
         assert_eq!(s["triangles"].as_u64(), Some(14_696));
         s["bvh_tree"].as_str().unwrap().to_string()
     };

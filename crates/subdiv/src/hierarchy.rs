@@ -238,8 +238,9 @@ pub struct Hierarchy {
     pub(crate) sides: FxHashMap<u32, Sides>,
 }
 
+/// The edge (or corner) after `j`, counter-clockwise.
 #[inline]
-fn next3(j: usize) -> usize {
+pub(crate) fn next3(j: usize) -> usize {
     if j == 2 { 0 } else { j + 1 }
 }
 
@@ -427,16 +428,21 @@ impl Hierarchy {
     /// Appends the four children of leaf `t`, corner by corner of the canonical split, and
     /// makes them `t`'s children (their links are still to be made).
     pub(crate) fn push_children(&mut self, t: u32, children: [Tri; 4]) {
-        let first = self.tris.len() as u32;
+        self.adopt(t, self.tris.len() as u32);
+        self.tris.extend(children);
+    }
+
+    /// Makes the four triangles from `first` on, the next family (appended then or later),
+    /// leaf `t`'s children.
+    pub(crate) fn adopt(&mut self, t: u32, first: u32) {
         debug_assert!(
-            (first - self.base_tris).is_multiple_of(4),
-            "families of four"
+            first - self.base_tris == 4 * self.families.len() as u32,
+            "families of four, in order"
         );
         self.families.push(Family {
             parent: t,
             base: self.base(t),
         });
-        self.tris.extend(children);
         self.tris[t as usize].child = first;
     }
 
@@ -460,6 +466,7 @@ impl Hierarchy {
         let mut boundary = false;
         // Rotate clockwise (across the outgoing edge) to the boundary, or all the way round.
         let (mut ct, mut ci) = (t, corner);
+        let mut steps = 0usize;
         loop {
             let tri = &self.tris[ct as usize];
             match tri.neighbour(ci) {
@@ -470,6 +477,10 @@ impl Hierarchy {
                     }
                     ct = nt;
                     ci = ni;
+                    steps += 1;
+                    if steps > 1 << 16 {
+                        return None; // defensive: a broken link would loop forever
+                    }
                 }
                 None if tri.is_boundary(ci) => {
                     boundary = true;

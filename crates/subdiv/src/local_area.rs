@@ -108,6 +108,7 @@ impl Growth {
                 !missing.is_empty(),
                 "an incomplete fan names what is missing"
             );
+            let before = *closure;
             for &q in &missing {
                 if !self.hierarchy.tris[q as usize].is_leaf() {
                     continue;
@@ -117,6 +118,12 @@ impl Growth {
                 }
                 *closure += 1;
             }
+            // Splitting what the existence rule names completes the fans; if nothing was
+            // left to split, a link is broken, and looping would not end.
+            assert!(
+                *closure > before,
+                "the fans of {t} stay incomplete with nothing left to split"
+            );
         }
     }
 
@@ -196,11 +203,12 @@ impl Growth {
                     run.push((u, p));
                     continue;
                 }
-                let stopped = self.split_run(&run) || {
-                    run.clear();
-                    self.ensure_fans(u, &mut counts.closure) || self.split_gathered(u)
-                };
-                if stopped {
+                // The run before it first, then its closure and split.
+                if self.split_run(&run) {
+                    return (counts, true);
+                }
+                run.clear();
+                if self.ensure_fans(u, &mut counts.closure) || self.split_gathered(u) {
                     return (counts, true);
                 }
             }
@@ -280,10 +288,10 @@ mod tests {
         // With chunks of three, most neighbours of a leaf are in another chunk (split
         // already, or not yet) or earlier in its own: every case of which edge points a
         // prepared split must make. Runs of prepared leaves split at once must give out the
-        // same ids and links as the splits one at a time. An eye near the surface refines to mixed levels, so
-        // the closure splits coarser leaves between prepared ones. Two threads, or nothing
-        // is prepared ahead.
-        // The cube's edges are creases: their edge points have sides.
+        // same ids and links as the splits one at a time. An eye near the surface refines
+        // to mixed levels, so the closure splits coarser leaves between prepared ones. Two
+        // threads, or nothing is prepared ahead. The cube's edges are creases: their edge
+        // points have sides.
         let soups = [
             ("torus", fx::perturbed(fx::torus(12, 8), 7, 0.1), None),
             ("grid", fx::perturbed(fx::grid(6, 6), 8, 0.1), None),

@@ -13,7 +13,7 @@
 
 use rayon::prelude::*;
 
-use crate::hierarchy::{Family, LevelVertex, NONE, Tri, Vertex};
+use crate::hierarchy::{LevelVertex, NONE, Tri, Vertex, next3};
 use crate::limit::NextLevel;
 use crate::split::{Growth, Splitter};
 
@@ -48,7 +48,7 @@ struct Made {
 impl Growth {
     /// Splits the leaves of `run` in its order, leaf `run[i].0` with the points `run[i].1`
     /// (from [`Growth::prepare`], made while its fans were complete), as
-    /// [`Growth::split_with`] one at a time would. Returns `true` if `max_triangles` stopped
+    /// [`Splitter::split_with`] one at a time would. Returns `true` if `max_triangles` stopped
     /// it (the leaves before the one that would pass it are split).
     pub(crate) fn split_run(&mut self, run: &[(u32, &NextLevel)]) -> bool {
         if run.is_empty() {
@@ -178,11 +178,7 @@ impl Growth {
                 lvs.push(made);
                 verts.push(made);
             }
-            h.tris[t as usize].child = children;
-            h.families.push(Family {
-                parent: t,
-                base: h.base(t),
-            });
+            h.adopt(t, children);
             plans.push(Plan {
                 tri,
                 points,
@@ -204,9 +200,13 @@ fn halves(c: u32, j: usize, nc: u32, jn: usize) -> ([u32; 2], [u32; 2]) {
     )
 }
 
-fn next3(j: usize) -> usize {
-    if j == 2 { 0 } else { j + 1 }
-}
+/// Per child of a split, per edge: the sibling (`NONE` on the parent's edges) and its edge.
+const INNER: [[(u32, usize); 3]; 4] = [
+    [(NONE, 0), (3, 2), (NONE, 0)],
+    [(NONE, 0), (NONE, 0), (3, 0)],
+    [(3, 1), (NONE, 0), (NONE, 0)],
+    [(1, 2), (2, 0), (0, 1)],
+];
 
 /// Child `k % 4` of plan `k / 4` of a run whose first child is `first`: its corners in the
 /// canonical layout, its level, its boundary and crease bits, and its links (to its
@@ -217,21 +217,14 @@ fn child(plans: &[Plan<'_>], first: u32, k: usize) -> Tri {
     let c = first + 4 * (k / 4) as u32;
     let [a, b, d] = p.up;
     let [ab, bc, ca] = p.mid;
+    let v = [[a, ab, ca], [ab, b, bc], [ca, bc, d], [ab, bc, ca]][i];
     let link = |t: u32, e: usize| (t << 2) | e as u32;
     let mut nbr = [NONE; 3];
     // Interior edges: c3's edge 0 with c1's edge 2, 1 with c2's 0, 2 with c0's 1.
-    let (v, inner) = match i {
-        0 => ([a, ab, ca], [(1, link(c + 3, 2))]),
-        1 => ([ab, b, bc], [(2, link(c + 3, 0))]),
-        2 => ([ca, bc, d], [(0, link(c + 3, 1))]),
-        _ => ([ab, bc, ca], [(0, link(c + 1, 2))]),
-    };
-    for (e, l) in inner {
-        nbr[e] = l;
-    }
-    if i == 3 {
-        nbr[1] = link(c + 2, 0);
-        nbr[2] = link(c, 1);
+    for (e, (sibling, se)) in INNER[i].into_iter().enumerate() {
+        if sibling != NONE {
+            nbr[e] = link(c + sibling, se);
+        }
     }
     // Child i < 3 lies on its parent's edges i and i + 2 (mod 3), on the same edge indices.
     let mut outer = 0u8;
