@@ -8,7 +8,7 @@
 
 use glam::DVec3;
 
-use crate::hierarchy::{Hierarchy, Tri};
+use crate::hierarchy::{Hierarchy, Tri, next3, prev3};
 use crate::neighbourhood::{EdgeNeighbours, EdgeRings, VertexNeighbours};
 use crate::scheme::VertexNeighbourhood;
 use crate::stencil::ButterflyMasks;
@@ -35,23 +35,27 @@ impl Fan {
     pub fn gather(&mut self, h: &Hierarchy, t: u32, corner: usize) -> bool {
         self.ring.clear();
         self.crease.clear();
-        self.tris.clear();
         self.center = h.tris[t as usize].v[corner];
-        let walked = h.walk_fan(t, corner, |ct, ci| {
-            let tri = &h.tris[ct as usize];
-            self.ring.push(tri.v[(ci + 1) % 3]);
-            self.crease.push(tri.is_crease(ci));
-            self.tris.push((ct, ci as u8));
-        });
-        let Some(boundary) = walked else {
+        let Some(boundary) = h.walk_fan(t, corner, &mut self.tris) else {
             self.boundary = false;
             return false;
         };
         self.boundary = boundary;
+        let tri = |ct: u32| &h.tris[ct as usize];
+        self.ring.extend(
+            self.tris
+                .iter()
+                .map(|&(ct, ci)| tri(ct).v[next3(usize::from(ci))]),
+        );
+        self.crease.extend(
+            self.tris
+                .iter()
+                .map(|&(ct, ci)| tri(ct).is_crease(usize::from(ci))),
+        );
         if boundary {
             // The open ring ends at the far end of the last triangle's incoming edge.
             let &(ct, ci) = self.tris.last().expect("a fan has a triangle");
-            self.ring.push(h.tris[ct as usize].v[(ci as usize + 2) % 3]);
+            self.ring.push(tri(ct).v[prev3(usize::from(ci))]);
             self.crease.push(true);
         }
         true

@@ -244,8 +244,9 @@ pub(crate) fn next3(j: usize) -> usize {
     if j == 2 { 0 } else { j + 1 }
 }
 
+/// The edge (or corner) before `j`, counter-clockwise.
 #[inline]
-fn prev3(j: usize) -> usize {
+pub(crate) fn prev3(j: usize) -> usize {
     if j == 0 { 2 } else { j - 1 }
 }
 
@@ -453,16 +454,47 @@ impl Hierarchy {
     }
 
     /// Walks the fan of corner `corner` of triangle `t` at `t`'s level counter-clockwise,
-    /// calling `visit(triangle, corner)` for each of its triangles in order (from the
-    /// boundary on the boundary). Returns whether the centre is on the boundary, or `None`
-    /// if a triangle of the fan does not exist at this level (after visiting some).
-    /// `fan::Fan::gather` builds the ring from it.
-    pub(crate) fn walk_fan(
+    /// listing in `out` each of its triangles with the centre's corner in it, in order: on
+    /// the boundary from the boundary, inside from the triangle after `t`. Returns whether
+    /// the centre is on the boundary, or `None` if a triangle of the fan does not exist at
+    /// this level (`out` then holds some of them). `fan::Fan::gather` builds the ring from
+    /// it.
+    pub(crate) fn walk_fan(&self, t: u32, corner: usize, out: &mut Vec<(u32, u8)>) -> Option<bool> {
+        out.clear();
+        let link = |ct: u32, e: usize| self.tris[ct as usize].nbr[e];
+        // Most fans are inside: one sweep counter-clockwise (across the incoming edge), from
+        // the triangle after `t` round to it, reads each triangle once.
+        let after = link(t, prev3(corner));
+        if after != NONE {
+            let start = (after >> 2, after & 3);
+            let (mut ct, mut ci) = start;
+            loop {
+                out.push((ct, ci as u8));
+                let next = link(ct, prev3(ci as usize));
+                if next == NONE {
+                    break; // on the boundary, or incomplete: the general walk below
+                }
+                if (next >> 2, next & 3) == start {
+                    return Some(false);
+                }
+                if out.len() > 1 << 16 {
+                    return None; // defensive: a broken link would loop forever
+                }
+                (ct, ci) = (next >> 2, next & 3);
+            }
+        }
+        self.walk_fan_from_either_end(t, corner, out)
+    }
+
+    /// [`Hierarchy::walk_fan`] for any fan (the way it walks those its single sweep cannot
+    /// finish): rotate clockwise to the boundary, or all the way round, then sweep.
+    fn walk_fan_from_either_end(
         &self,
         t: u32,
         corner: usize,
-        mut visit: impl FnMut(u32, usize),
+        out: &mut Vec<(u32, u8)>,
     ) -> Option<bool> {
+        out.clear();
         let mut boundary = false;
         // Rotate clockwise (across the outgoing edge) to the boundary, or all the way round.
         let (mut ct, mut ci) = (t, corner);
@@ -491,11 +523,9 @@ impl Hierarchy {
         }
         // Sweep counter-clockwise (across the incoming edge).
         let (st, si) = (ct, ci);
-        let mut count = 0usize;
         loop {
             let tri = &self.tris[ct as usize];
-            visit(ct, ci);
-            count += 1;
+            out.push((ct, ci as u8));
             let incoming = prev3(ci);
             match tri.neighbour(incoming) {
                 Some((n, j)) => {
@@ -504,7 +534,7 @@ impl Hierarchy {
                     }
                     ct = n;
                     ci = j;
-                    if count > 1 << 16 {
+                    if out.len() > 1 << 16 {
                         return None; // defensive: a broken link would loop forever
                     }
                 }
@@ -578,6 +608,7 @@ impl Hierarchy {
     ///
     /// The first broken invariant.
     pub fn validate(&self) -> Result<(), HierarchyError> {
+        let mut fan = Vec::new();
         for (i, t) in self.tris.iter().enumerate() {
             let ti = i as u32;
             for j in 0..3 {
@@ -611,7 +642,7 @@ impl Hierarchy {
                     return Err(HierarchyError::BadChildren { tri: ti });
                 }
                 for corner in 0..3 {
-                    if self.walk_fan(ti, corner, |_, _| {}).is_none() {
+                    if self.walk_fan(ti, corner, &mut fan).is_none() {
                         return Err(HierarchyError::ExistenceRule {
                             tri: ti,
                             why: "a vertex neighbour is missing at its level",
@@ -678,6 +709,45 @@ mod tests {
 
     use super::*;
     use crate::adaptive::randomly_split_refiner;
+
+    #[test]
+    fn the_single_sweep_walks_a_fan_as_the_walk_from_either_end_does() {
+        // Every corner of every triangle of hierarchies of mixed levels, closed and open
+        // (complete, incomplete and boundary fans): the same triangles in the same order,
+        // and the same answer.
+        let soups = [
+            fx::perturbed(fx::icosphere(1), 7, 0.1),
+            fx::perturbed(fx::grid(5, 4), 2, 0.1),
+            fx::torus(7, 5),
+        ];
+        let (mut fast, mut slow) = (Vec::new(), Vec::new());
+        let mut kinds = [0usize; 3];
+        for (i, soup) in soups.iter().enumerate() {
+            for seed in 0..3 {
+                let r = randomly_split_refiner(soup, 60, seed + 10 * i as u64);
+                let h = r.hierarchy();
+                for t in 0..h.num_tris() as u32 {
+                    for c in 0..3 {
+                        let a = h.walk_fan(t, c, &mut fast);
+                        let b = h.walk_fan_from_either_end(t, c, &mut slow);
+                        assert_eq!(a, b, "triangle {t} corner {c}");
+                        if a.is_some() {
+                            assert_eq!(fast, slow, "triangle {t} corner {c}");
+                        }
+                        kinds[match a {
+                            None => 0,
+                            Some(false) => 1,
+                            Some(true) => 2,
+                        }] += 1;
+                    }
+                }
+            }
+        }
+        assert!(
+            kinds.iter().all(|&k| k > 50),
+            "incomplete, inside, boundary: {kinds:?}"
+        );
+    }
 
     /// A hierarchy of a perturbed icosphere after 80 random splits (with their closures).
     fn randomly_split() -> Hierarchy {
