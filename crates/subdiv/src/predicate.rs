@@ -303,6 +303,9 @@ pub(crate) fn faces_away(
     axis.angle_between(to) + theta + phi < std::f64::consts::FRAC_PI_2
 }
 
+/// Ids per block of [`RaySubsets`]'s table filled as one task.
+const PLACE_BLOCK: usize = 1 << 16;
+
 /// The ray subsets of the triangles whose children may still need them: the selected
 /// leaves of the last pass, and the ancestors recomputed on demand.
 ///
@@ -349,26 +352,43 @@ impl<R: RaySet> RaySubsets<R> {
         }
     }
 
-    /// Keeps the subsets of `selected` in place of every other.
-    fn keep(&mut self, selected: Vec<(u32, R)>) {
+    /// Keeps `subsets[i]` for triangle `ids[i]` in place of every other subset; in
+    /// parallel when `ids` ascend (as the fresh leaves do).
+    fn keep(&mut self, ids: &[u32], subsets: Vec<R>) {
+        debug_assert_eq!(ids.len(), subsets.len());
         self.ancestors.clear();
-        self.kept.clear();
-        self.place.clear();
-        if selected.is_empty() {
+        self.place = Vec::new();
+        self.kept = Vec::new();
+        if ids.is_empty() {
             return;
         }
-        let mut selected = selected;
-        if !selected.is_sorted_by_key(|s| s.0) {
-            selected.sort_unstable_by_key(|s| s.0);
+        if !ids.is_sorted() {
+            let mut pairs: Vec<(u32, R)> = ids.iter().copied().zip(subsets).collect();
+            pairs.sort_unstable_by_key(|s| s.0);
+            let (ids, subsets): (Vec<u32>, Vec<R>) = pairs.into_iter().unzip();
+            return self.keep(&ids, subsets);
         }
-        let (first, last) = (selected[0].0, selected[selected.len() - 1].0);
+        let (first, last) = (ids[0], ids[ids.len() - 1]);
         self.first = first;
-        self.place.resize((last - first + 1) as usize, NONE);
-        self.kept.reserve(selected.len());
-        for (t, sub) in selected {
-            self.place[(t - first) as usize] = self.kept.len() as u32;
-            self.kept.push(sub);
-        }
+        // Each block of the table finds where its ids start in `ids` and walks them along.
+        let mut place = vec![0u32; (last - first + 1) as usize];
+        place
+            .par_chunks_mut(PLACE_BLOCK)
+            .enumerate()
+            .for_each(|(b, block)| {
+                let from = first + (b * PLACE_BLOCK) as u32;
+                let mut i = ids.partition_point(|&t| t < from);
+                for (id, slot) in (from..).zip(block) {
+                    *slot = if ids.get(i) == Some(&id) {
+                        i += 1;
+                        (i - 1) as u32
+                    } else {
+                        NONE
+                    };
+                }
+            });
+        self.place = place;
+        self.kept = subsets;
     }
 
     /// The rays `t`'s volume is tested against: its parent's subset (the frame's rays for
@@ -539,19 +559,24 @@ impl<R: RaySet> Predicate<R> {
             .collect_into_vec(&mut evaluated);
         // Only the selected leaves' subsets are needed again (by their children); the
         // others are recomputed from the root if a leaf is split later.
-        let mut kept = Vec::with_capacity(evaluated.iter().flatten().count());
-        let mut out = Selection::default();
-        for (&t, sub) in big.iter().zip(evaluated) {
-            let Some(sub) = sub else { continue };
-            if h.tris[t as usize].level < max_level {
-                out.selected.push(t);
-                kept.push((t, sub));
-            } else {
-                out.held_at_max_level += 1;
-            }
+        // In parallel, in `big`'s order (which `keep` relies on to fill its table in
+        // parallel): serially, these moves took 0.3 s of the bunny's 1080p predicate.
+        let below = |t: u32| h.tris[t as usize].level < max_level;
+        let held_at_max_level = big
+            .par_iter()
+            .zip(&evaluated)
+            .filter(|(t, sub)| sub.is_some() && !below(**t))
+            .count();
+        let (selected, kept): (Vec<u32>, Vec<R>) = big
+            .par_iter()
+            .zip(evaluated)
+            .filter_map(|(&t, sub)| sub.filter(|_| below(t)).map(|sub| (t, sub)))
+            .unzip();
+        self.rays.keep(&selected, kept);
+        Selection {
+            selected,
+            held_at_max_level,
         }
-        self.rays.keep(kept);
-        out
     }
 }
 
@@ -575,7 +600,7 @@ mod tests {
     #[test]
     fn kept_subsets_are_found_by_id_whatever_their_order() {
         let mut r = RaySubsets::new(Tag(0));
-        r.keep(vec![(40, Tag(1)), (7, Tag(2)), (1000, Tag(3))]);
+        r.keep(&[40, 7, 1000], vec![Tag(1), Tag(2), Tag(3)]);
         assert_eq!(r.get(7), Some(Some(&Tag(2))));
         assert_eq!(r.get(40), Some(Some(&Tag(1))));
         assert_eq!(r.get(1000), Some(Some(&Tag(3))));
@@ -588,13 +613,21 @@ mod tests {
         assert_eq!(r.get(5), Some(None));
         assert_eq!(r.get(41), Some(Some(&Tag(4))));
         // Keeping anew forgets everything before.
-        r.keep(vec![(3, Tag(5))]);
+        r.keep(&[3], vec![Tag(5)]);
         assert_eq!(r.get(3), Some(Some(&Tag(5))));
         for t in [5, 7, 41] {
             assert_eq!(r.get(t), None, "{t}");
         }
-        r.keep(Vec::new());
+        r.keep(&[], Vec::new());
         assert_eq!(r.get(3), None);
+        // Ascending ids over several blocks of the table, filled in parallel.
+        let ids: Vec<u32> = (9..3 * PLACE_BLOCK as u32).step_by(7).collect();
+        let tags = ids.iter().map(|&t| Tag(t)).collect();
+        r.keep(&ids, tags);
+        for t in 0..3 * PLACE_BLOCK as u32 + 9 {
+            let want = (t >= 9 && (t - 9) % 7 == 0 && t < 3 * PLACE_BLOCK as u32).then_some(t);
+            assert_eq!(r.get(t).map(|s| s.unwrap().0), want, "{t}");
+        }
     }
 
     #[test]
