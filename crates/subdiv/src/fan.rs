@@ -31,7 +31,8 @@ pub struct Fan {
 
 impl Fan {
     /// Walks the fan of corner `corner` of triangle `t` at `t`'s level. Returns `false`
-    /// (leaving the fan partial) if a triangle of the fan does not exist at this level.
+    /// if a triangle of the fan does not exist at this level (the fan then holds some of
+    /// its triangles and no ring).
     pub fn gather(&mut self, h: &Hierarchy, t: u32, corner: usize) -> bool {
         self.ring.clear();
         self.crease.clear();
