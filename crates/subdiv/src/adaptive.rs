@@ -240,10 +240,9 @@ impl AdaptiveRefiner {
         let mut predicate = Predicate::new(view, self.options.criterion.clone(), cull);
         for _ in 0..passes {
             let t0 = Instant::now();
-            let fresh = std::mem::take(&mut self.growth.fresh);
+            let fresh = self.growth.take_fresh();
             let selection =
-                predicate.select(&self.growth.hierarchy, view, &fresh, self.options.max_level);
-            drop(fresh);
+                predicate.select(&self.growth.hierarchy, view, fresh, self.options.max_level);
             stats.held_at_max_level += selection.held_at_max_level;
             stats.time_predicate += t0.elapsed();
             let selected = selection.selected;

@@ -452,21 +452,20 @@ impl<R: RaySet> Predicate<R> {
         }
     }
 
-    /// Evaluates `P` on the leaves among `fresh`, in parallel; keeps the ray subsets of the
+    /// Evaluates `P` on the leaves among the triangles `fresh`, in parallel; keeps the ray subsets of the
     /// selected leaves for their children.
     pub(crate) fn select<V: View<Rays = R>>(
         &mut self,
         h: &Hierarchy,
         view: &V,
-        fresh: &[u32],
+        fresh: std::ops::Range<u32>,
         max_level: u8,
     ) -> Selection {
         let (eye, cos_eps, cull) = (self.eye, self.cos_eps, self.cull_back_facing);
         let paper = self.criterion == Criterion::Paper;
         // The paper's cheap half of P first, ε(t) > ε_d: most fresh leaves are small enough.
         let big: Vec<u32> = fresh
-            .par_iter()
-            .copied()
+            .into_par_iter()
             .filter(|&t| {
                 let tri = &h.tris[t as usize];
                 tri.is_leaf() && (!paper || exceeds_angle(h, tri, eye, cos_eps))

@@ -20,8 +20,10 @@ use crate::stencil;
 pub(crate) struct Growth {
     /// The hierarchy.
     pub(crate) hierarchy: Hierarchy,
-    /// Leaves made since the last pass (for the predicate to evaluate next).
-    pub(crate) fresh: Vec<u32>,
+    /// The first triangle made since the last pass: every triangle from it on is one made
+    /// since, in order (children are only ever added after the last triangle), for the
+    /// predicate to evaluate next.
+    pub(crate) fresh_from: u32,
     /// The number of leaves.
     pub(crate) leaves: usize,
     /// No split may take the leaves beyond this many.
@@ -45,7 +47,7 @@ impl Growth {
         let n = hierarchy.tris.len();
         Self {
             hierarchy,
-            fresh: (0..n as u32).collect(),
+            fresh_from: 0,
             leaves: n,
             max_triangles,
             splitter: Splitter::default(),
@@ -92,10 +94,22 @@ impl Growth {
             .collect_into_vec(out);
     }
 
-    /// Counts the children of `t`, just split, as fresh leaves.
+    /// The triangles made since the last call (or since the hierarchy was made), which the
+    /// predicate has not seen.
+    pub(crate) fn take_fresh(&mut self) -> std::ops::Range<u32> {
+        let end = self.hierarchy.tris.len() as u32;
+        let fresh = self.fresh_from..end;
+        self.fresh_from = end;
+        fresh
+    }
+
+    /// Counts the children of `t`, just split, as leaves.
     fn grown(&mut self, t: u32) -> bool {
-        let c = self.hierarchy.tris[t as usize].child;
-        self.fresh.extend(c..c + 4);
+        debug_assert_eq!(
+            self.hierarchy.tris[t as usize].child as usize + 4,
+            self.hierarchy.tris.len(),
+            "children are added after the last triangle"
+        );
         self.leaves += 3;
         false
     }

@@ -91,7 +91,6 @@ impl Growth {
                     normal,
                 }
             }));
-        self.fresh.extend(first..first + 4 * plans.len() as u32);
         self.leaves += 3 * plans.len();
         n < run.len()
     }
