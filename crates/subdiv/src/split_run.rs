@@ -57,7 +57,17 @@ impl Growth {
         }
         let room = self.max_triangles.saturating_sub(self.leaves) / 3;
         let n = run.len().min(room);
-        let (plans, lvs, verts) = self.plan_run(&run[..n]);
+        // The plan is serial: meanwhile another thread maps the pages the new vertex
+        // identities will fill, faults the parallel writes below would take on the
+        // critical path (they scale poorly over threads: `docs/algorithm.md`, "How much,
+        // measured").
+        let mut vertices = std::mem::take(&mut self.hierarchy.vertices);
+        let vertex0 = vertices.len() as u32;
+        let ((plans, lvs, verts), ()) = rayon::join(
+            || self.plan_run(&run[..n], vertex0),
+            || touch_ahead(&mut vertices, 3 * n),
+        );
+        self.hierarchy.vertices = vertices;
         let h = &mut self.hierarchy;
         let first = h.tris.len() as u32;
         let tasks = MIN_PER_TASK;
@@ -103,6 +113,7 @@ impl Growth {
     fn plan_run<'p>(
         &mut self,
         run: &[(u32, &'p NextLevel)],
+        vertex0: u32,
     ) -> (Vec<Plan<'p>>, Vec<Made>, Vec<Made>) {
         let h = &mut self.hierarchy;
         let first = h.tris.len() as u32;
@@ -110,7 +121,7 @@ impl Growth {
         let mut plans: Vec<Plan<'p>> = Vec::with_capacity(run.len());
         let mut lvs = Vec::with_capacity(3 * run.len());
         let mut verts = Vec::with_capacity(2 * run.len());
-        let mut vertex = h.vertices.len() as u32;
+        let mut vertex = vertex0;
         h.families.reserve(run.len());
         for (i, &(t, points)) in run.iter().enumerate() {
             let tri = h.tris[t as usize];
@@ -188,6 +199,21 @@ impl Growth {
         }
         (plans, lvs, verts)
     }
+}
+
+/// Writes `extra` records past the end of `list` and drops them again, so that the pages the
+/// next records will fill are mapped already.
+fn touch_ahead(list: &mut Vec<Vertex>, extra: usize) {
+    let len = list.len();
+    list.resize(
+        len + extra,
+        Vertex {
+            level: 0,
+            limit: glam::DVec3::ZERO,
+            normal: glam::DVec3::ZERO,
+        },
+    );
+    list.truncate(len);
 }
 
 /// Our children on edge `j` (first child `c`) and theirs on the same edge (edge `jn` of the
