@@ -57,16 +57,21 @@ impl Tessellation {
     /// the leaves first name them. The leaves are triangulated in parallel chunks, the
     /// numbering is one pass in order, so the result does not depend on the threads.
     pub fn of(h: &Hierarchy) -> Self {
-        Self::with_leaves(h).0
+        Self::build(h, false).0
     }
 
     /// [`Tessellation::of`] with, per triangle, the hierarchy id of the leaf it comes from.
     pub fn with_leaves(h: &Hierarchy) -> (Self, Vec<u32>) {
+        Self::build(h, true)
+    }
+
+    /// The tessellation and, if `keep_leaves` (else an empty list), each triangle's leaf.
+    fn build(h: &Hierarchy, keep_leaves: bool) -> (Self, Vec<u32>) {
         let chunks: Vec<Chunk> = h
             .tris
             .par_chunks(CHUNK)
             .enumerate()
-            .map(|(k, tris)| triangulate(h, k * CHUNK, tris))
+            .map(|(k, tris)| triangulate(h, k * CHUNK, tris, keep_leaves))
             .collect();
         let (order, number) = number_vertices(h, &chunks);
         let (positions, normals) = order
@@ -99,11 +104,22 @@ impl Tessellation {
         out.triangles = vec![[0; 3]; total];
         out.levels = vec![0; total];
         out.base = vec![0; total];
-        let mut leaves = vec![0; total];
+        // The render asks for no leaves: their lists would be 8 bytes a triangle of fresh
+        // pages.
+        let mut leaves = if keep_leaves {
+            vec![0; total]
+        } else {
+            Vec::new()
+        };
+        let leaf_parts: Vec<&mut [u32]> = if keep_leaves {
+            parts_of(&mut leaves, &lens).collect()
+        } else {
+            lens.iter().map(|_| &mut [][..]).collect()
+        };
         let parts: Vec<_> = parts_of(&mut out.triangles, &lens)
             .zip(parts_of(&mut out.levels, &lens))
             .zip(parts_of(&mut out.base, &lens))
-            .zip(parts_of(&mut leaves, &lens))
+            .zip(leaf_parts)
             .collect();
         chunks
             .into_par_iter()
@@ -282,8 +298,9 @@ fn side_normal_indices(h: &Hierarchy, t: &mut Tessellation, identity: &[u32]) ->
 }
 
 /// The triangles of the leaves among `tris` (triangles `first..` of `h`), through the
-/// hanging vertices on their edges (1: 2 triangles, 2: 3, 3: 4), in vertex ids.
-fn triangulate(h: &Hierarchy, first: usize, tris: &[Tri]) -> Chunk {
+/// hanging vertices on their edges (1: 2 triangles, 2: 3, 3: 4), in vertex ids; each one's
+/// leaf if `keep_leaves`.
+fn triangulate(h: &Hierarchy, first: usize, tris: &[Tri], keep_leaves: bool) -> Chunk {
     // Room for what most chunks make, so the lists seldom grow by copying: a leaf names its
     // three corners and its hanging vertices, one triangle more for each (bunny and
     // `default` at 1080p, paper criterion: 3.005 names and 1.005 triangles a leaf).
@@ -294,7 +311,7 @@ fn triangulate(h: &Hierarchy, first: usize, tris: &[Tri]) -> Chunk {
         triangles: Vec::with_capacity(made),
         levels: Vec::with_capacity(made),
         base: Vec::with_capacity(made),
-        leaves: Vec::with_capacity(made),
+        leaves: Vec::with_capacity(if keep_leaves { made } else { 0 }),
     };
     for (i, tri) in tris.iter().enumerate() {
         if !tri.is_leaf() {
@@ -344,7 +361,9 @@ fn triangulate(h: &Hierarchy, first: usize, tris: &[Tri]) -> Chunk {
         let added = out.triangles.len() - before;
         out.levels.extend(std::iter::repeat_n(tri.level, added));
         out.base.extend(std::iter::repeat_n(h.base(t), added));
-        out.leaves.extend(std::iter::repeat_n(t, added));
+        if keep_leaves {
+            out.leaves.extend(std::iter::repeat_n(t, added));
+        }
     }
     out
 }
@@ -357,13 +376,40 @@ mod tests {
     use crate::adaptive::randomly_split_refiner;
 
     #[test]
+    fn the_leaves_of_the_triangles_are_the_leaves_they_come_from() {
+        // With the leaves or without, the same tessellation; each triangle's leaf has its
+        // level and base triangle, and lies within the triangles' run of that leaf.
+        let r = randomly_split_refiner(&fx::perturbed(fx::torus(10, 6), 3, 0.1), 400, 7);
+        let h = r.hierarchy();
+        let (t, leaves) = Tessellation::with_leaves(h);
+        assert_eq!(Tessellation::of(h), t);
+        assert_eq!(leaves.len(), t.triangles.len());
+        assert!(leaves.is_sorted(), "in leaf order");
+        let mut counted = 0;
+        for (k, &leaf) in leaves.iter().enumerate() {
+            let tri = &h.tris[leaf as usize];
+            assert!(tri.is_leaf());
+            assert_eq!((t.levels[k], t.base[k]), (tri.level, h.base(leaf)));
+            let made = 1
+                + (0..3)
+                    .filter(|&j| h.shared_midpoint(leaf, j).is_some())
+                    .count();
+            if k == 0 || leaves[k - 1] != leaf {
+                assert_eq!(leaves[k..].iter().take_while(|&&l| l == leaf).count(), made);
+                counted += 1;
+            }
+        }
+        assert_eq!(counted, h.leaves().count());
+    }
+
+    #[test]
     fn vertices_are_numbered_as_a_serial_pass_first_names_them() {
         // A hierarchy of mixed levels, triangulated in small chunks so that many chunks
         // name the same vertices; on one thread and on two (where the chunks race).
         let r = randomly_split_refiner(&fx::perturbed(fx::torus(10, 6), 3, 0.1), 900, 5);
         let h = r.hierarchy();
         let chunks: Vec<Chunk> = (h.tris.chunks(37).enumerate())
-            .map(|(k, tris)| triangulate(h, k * 37, tris))
+            .map(|(k, tris)| triangulate(h, k * 37, tris, false))
             .collect();
         assert!(chunks.len() > 50, "{} chunks", chunks.len());
         let mut number = vec![NONE; h.vertices.len()];
