@@ -452,8 +452,8 @@ impl<R: RaySet> Predicate<R> {
         }
     }
 
-    /// Evaluates `P` on the leaves among the triangles `fresh`, in parallel; keeps the ray subsets of the
-    /// selected leaves for their children.
+    /// Evaluates `P` on the leaves among the triangles `fresh`, in parallel; keeps the ray
+    /// subsets of the selected leaves for their children.
     pub(crate) fn select<V: View<Rays = R>>(
         &mut self,
         h: &Hierarchy,
@@ -560,12 +560,10 @@ impl<R: RaySet> Predicate<R> {
         // others are recomputed from the root if a leaf is split later.
         // In parallel, in `big`'s order (which `keep` relies on to fill its table in
         // parallel): serially, these moves took 0.3 s of the bunny's 1080p predicate.
+        // The leaves some ray reaches and that are below `max_level` are selected; the
+        // others some ray reaches are held there.
+        let reached = evaluated.par_iter().filter(|sub| sub.is_some()).count();
         let below = |t: u32| h.tris[t as usize].level < max_level;
-        let held_at_max_level = big
-            .par_iter()
-            .zip(&evaluated)
-            .filter(|(t, sub)| sub.is_some() && !below(**t))
-            .count();
         let (selected, kept): (Vec<u32>, Vec<R>) = big
             .par_iter()
             .zip(evaluated)
@@ -573,8 +571,8 @@ impl<R: RaySet> Predicate<R> {
             .unzip();
         self.rays.keep(&selected, kept);
         Selection {
+            held_at_max_level: reached - selected.len(),
             selected,
-            held_at_max_level,
         }
     }
 }

@@ -106,20 +106,16 @@ impl Tessellation {
         out.base = vec![0; total];
         // The render asks for no leaves: their lists would be 8 bytes a triangle of fresh
         // pages.
-        let mut leaves = if keep_leaves {
-            vec![0; total]
+        let leaf_lens = if keep_leaves {
+            lens.clone()
         } else {
-            Vec::new()
+            vec![0; lens.len()]
         };
-        let leaf_parts: Vec<&mut [u32]> = if keep_leaves {
-            parts_of(&mut leaves, &lens).collect()
-        } else {
-            lens.iter().map(|_| &mut [][..]).collect()
-        };
+        let mut leaves = vec![0; leaf_lens.iter().sum()];
         let parts: Vec<_> = parts_of(&mut out.triangles, &lens)
             .zip(parts_of(&mut out.levels, &lens))
             .zip(parts_of(&mut out.base, &lens))
-            .zip(leaf_parts)
+            .zip(parts_of(&mut leaves, &leaf_lens))
             .collect();
         chunks
             .into_par_iter()
