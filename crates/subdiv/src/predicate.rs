@@ -309,21 +309,21 @@ const PLACE_BLOCK: usize = 1 << 16;
 /// The ray subsets of the triangles whose children may still need them: the selected
 /// leaves of the last pass, and the ancestors recomputed on demand.
 ///
-/// The selected leaves' subsets are a list in the order of their ids, found through a
-/// table over the ids from the first to the last: no hashing for the millions a large
-/// pass keeps, on one thread whatever the pool. Against a map of them all, the bunny's
-/// predicate at 1080p (paper criterion) took 3.66–3.82 s instead of 4.12–4.57 s on one
-/// thread, 2.10–2.34 s instead of 2.51–2.75 s on two (three alternating runs each). The
-/// ancestors, few, are in a map.
+/// The selected leaves' subsets stay where the last pass evaluated them, in a list in the
+/// order of the evaluated leaves' ids, found through a table over the ids from the first
+/// to the last: no hashing for the millions a large pass keeps, on one thread whatever the
+/// pool. Against a map of them all, the bunny's predicate at 1080p (paper criterion) took
+/// 3.66–3.82 s instead of 4.12–4.57 s on one thread, 2.10–2.34 s instead of 2.51–2.75 s on
+/// two (three alternating runs each). The ancestors, few, are in a map.
 #[derive(Debug)]
 pub(crate) struct RaySubsets<R> {
     root: R,
-    /// The first selected leaf's id.
+    /// The first evaluated leaf's id.
     first: u32,
-    /// For each id from `first` on, its place in `kept`, or [`NONE`].
+    /// For each id from `first` on, its place in `kept` if it is kept, or [`NONE`].
     place: Vec<u32>,
-    /// The selected leaves' subsets.
-    kept: Vec<R>,
+    /// The evaluated leaves' subsets, of which those `place` names are kept.
+    kept: Vec<Option<R>>,
     /// The ancestors' subsets, `None` where no ray reaches them.
     ancestors: FxHashMap<u32, Option<R>>,
 }
@@ -347,28 +347,28 @@ impl<R: RaySet> RaySubsets<R> {
             .and_then(|k| self.place.get(k as usize))
             .filter(|&&p| p != NONE);
         match place {
-            Some(&p) => Some(Some(&self.kept[p as usize])),
+            Some(&p) => Some(self.kept[p as usize].as_ref()),
             None => self.ancestors.get(&t).map(Option::as_ref),
         }
     }
 
-    /// Keeps `subsets[i]` for triangle `ids[i]` in place of every other subset; in
-    /// parallel when `ids` ascend (as the fresh leaves do).
-    fn keep(&mut self, ids: &[u32], subsets: Vec<R>) {
-        debug_assert_eq!(ids.len(), subsets.len());
+    /// Keeps `subsets[i]` for triangle `ids[i]` where it is `Some` and `kept(ids[i])`, in
+    /// place of every other subset; `ids` must ascend (as the fresh leaves do), so the
+    /// table is filled in parallel. The subsets stay where they are: only the table is
+    /// new.
+    ///
+    /// # Panics
+    ///
+    /// If `ids` and `subsets` differ in length, or `ids` does not ascend.
+    fn keep(&mut self, ids: &[u32], subsets: Vec<Option<R>>, kept: impl Fn(u32) -> bool + Sync) {
+        assert_eq!(ids.len(), subsets.len(), "an id for each subset");
+        assert!(ids.is_sorted(), "the ids ascend");
         self.ancestors.clear();
         self.place = Vec::new();
         self.kept = Vec::new();
-        if ids.is_empty() {
+        let (Some(&first), Some(&last)) = (ids.first(), ids.last()) else {
             return;
-        }
-        if !ids.is_sorted() {
-            let mut pairs: Vec<(u32, R)> = ids.iter().copied().zip(subsets).collect();
-            pairs.sort_unstable_by_key(|s| s.0);
-            let (ids, subsets): (Vec<u32>, Vec<R>) = pairs.into_iter().unzip();
-            return self.keep(&ids, subsets);
-        }
-        let (first, last) = (ids[0], ids[ids.len() - 1]);
+        };
         self.first = first;
         // Each block of the table finds where its ids start in `ids` and walks them along.
         let mut place = vec![0u32; (last - first + 1) as usize];
@@ -379,12 +379,13 @@ impl<R: RaySet> RaySubsets<R> {
                 let from = first + (b * PLACE_BLOCK) as u32;
                 let mut i = ids.partition_point(|&t| t < from);
                 for (id, slot) in (from..).zip(block) {
-                    *slot = if ids.get(i) == Some(&id) {
+                    *slot = NONE;
+                    if ids.get(i) == Some(&id) {
+                        if subsets[i].is_some() && kept(id) {
+                            *slot = i as u32;
+                        }
                         i += 1;
-                        (i - 1) as u32
-                    } else {
-                        NONE
-                    };
+                    }
                 }
             });
         self.place = place;
@@ -556,20 +557,22 @@ impl<R: RaySet> Predicate<R> {
                 },
             )
             .collect_into_vec(&mut evaluated);
-        // Only the selected leaves' subsets are needed again (by their children); the
-        // others are recomputed from the root if a leaf is split later.
-        // In parallel, in `big`'s order (which `keep` relies on to fill its table in
-        // parallel): serially, these moves took 0.3 s of the bunny's 1080p predicate.
         // The leaves some ray reaches and that are below `max_level` are selected; the
-        // others some ray reaches are held there.
+        // others some ray reaches are held there. Only the selected leaves' subsets are
+        // needed again (by their children; the others are recomputed from the root if a
+        // leaf is split later), and they stay in `evaluated`, found through `keep`'s table
+        // (`big` ascends). Moved out into a list of their own (a parallel unzip), they had
+        // cost the bunny's largest pass at 1080p 0.22 s on one thread, 0.15 s on two,
+        // against 0.08 and 0.04 s so.
         let reached = evaluated.par_iter().filter(|sub| sub.is_some()).count();
         let below = |t: u32| h.tris[t as usize].level < max_level;
-        let (selected, kept): (Vec<u32>, Vec<R>) = big
+        let selected: Vec<u32> = big
             .par_iter()
-            .zip(evaluated)
-            .filter_map(|(&t, sub)| sub.filter(|_| below(t)).map(|sub| (t, sub)))
-            .unzip();
-        self.rays.keep(&selected, kept);
+            .zip(&evaluated)
+            .filter(|&(&t, sub)| sub.is_some() && below(t))
+            .map(|(&t, _)| t)
+            .collect();
+        self.rays.keep(&big, evaluated, below);
         Selection {
             held_at_max_level: reached - selected.len(),
             selected,
@@ -595,9 +598,14 @@ mod tests {
     }
 
     #[test]
-    fn kept_subsets_are_found_by_id_whatever_their_order() {
+    fn kept_subsets_are_found_by_id() {
         let mut r = RaySubsets::new(Tag(0));
-        r.keep(&[40, 7, 1000], vec![Tag(1), Tag(2), Tag(3)]);
+        let all = |_| true;
+        r.keep(
+            &[7, 40, 1000],
+            vec![Some(Tag(2)), Some(Tag(1)), Some(Tag(3))],
+            all,
+        );
         assert_eq!(r.get(7), Some(Some(&Tag(2))));
         assert_eq!(r.get(40), Some(Some(&Tag(1))));
         assert_eq!(r.get(1000), Some(Some(&Tag(3))));
@@ -610,21 +618,36 @@ mod tests {
         assert_eq!(r.get(5), Some(None));
         assert_eq!(r.get(41), Some(Some(&Tag(4))));
         // Keeping anew forgets everything before.
-        r.keep(&[3], vec![Tag(5)]);
+        r.keep(&[3], vec![Some(Tag(5))], all);
         assert_eq!(r.get(3), Some(Some(&Tag(5))));
         for t in [5, 7, 41] {
             assert_eq!(r.get(t), None, "{t}");
         }
-        r.keep(&[], Vec::new());
+        r.keep(&[], Vec::new(), all);
         assert_eq!(r.get(3), None);
-        // Ascending ids over several blocks of the table, filled in parallel.
+        // Neither the leaves no ray reaches nor those the filter leaves out are kept.
+        r.keep(&[2, 4, 6], vec![Some(Tag(2)), None, Some(Tag(6))], |t| {
+            t != 6
+        });
+        assert_eq!(r.get(2), Some(Some(&Tag(2))));
+        assert_eq!(r.get(4), None);
+        assert_eq!(r.get(6), None);
+        // Ascending ids over several blocks of the table, filled in parallel; every third
+        // one left out.
         let ids: Vec<u32> = (9..3 * PLACE_BLOCK as u32).step_by(7).collect();
-        let tags = ids.iter().map(|&t| Tag(t)).collect();
-        r.keep(&ids, tags);
+        let tags = ids.iter().map(|&t| Some(Tag(t))).collect();
+        r.keep(&ids, tags, |t| t % 3 != 0);
         for t in 0..3 * PLACE_BLOCK as u32 + 9 {
-            let want = (t >= 9 && (t - 9) % 7 == 0 && t < 3 * PLACE_BLOCK as u32).then_some(t);
+            let want = (t >= 9 && (t - 9) % 7 == 0 && t < 3 * PLACE_BLOCK as u32 && t % 3 != 0)
+                .then_some(t);
             assert_eq!(r.get(t).map(|s| s.unwrap().0), want, "{t}");
         }
+    }
+
+    #[test]
+    #[should_panic(expected = "the ids ascend")]
+    fn subsets_are_kept_only_for_ascending_ids() {
+        RaySubsets::new(Tag(0)).keep(&[40, 7], vec![Some(Tag(1)), Some(Tag(2))], |_| true);
     }
 
     #[test]
