@@ -28,7 +28,13 @@ use crate::view::{RaySet, View};
 /// (limit positions). [`exceeds_angle`] is the same test against `ε_d` without the inverse
 /// trigonometry.
 pub fn angular_size(h: &Hierarchy, tri: &Tri, eye: DVec3) -> f64 {
-    let d = corner_directions(h, tri, eye);
+    widest_angle(tri.v.map(|lv| h.identity(lv).limit - eye))
+}
+
+/// The largest angle between two of the directions `d` (0 between a zero vector and any
+/// other).
+fn widest_angle(d: [DVec3; 3]) -> f64 {
+    let d = d.map(DVec3::normalize_or_zero);
     let angle = |a: DVec3, b: DVec3| {
         // atan2 of |a×b| and a·b is accurate for small angles too.
         a.cross(b).length().atan2(a.dot(b))
@@ -38,15 +44,30 @@ pub fn angular_size(h: &Hierarchy, tri: &Tri, eye: DVec3) -> f64 {
         .max(angle(d[2], d[0]))
 }
 
-fn corner_directions(h: &Hierarchy, tri: &Tri, eye: DVec3) -> [DVec3; 3] {
-    tri.v
-        .map(|lv| (h.identity(lv).limit - eye).normalize_or_zero())
+/// Whether `ε(t) > ε_d`, given `cos ε_d`: some pair of corner directions is further apart.
+/// A corner at the eye has no direction and counts as apart from every other.
+pub fn exceeds_angle(h: &Hierarchy, tri: &Tri, eye: DVec3, cos_eps: f64) -> bool {
+    apart(tri.v.map(|lv| h.identity(lv).limit - eye), cos_eps)
 }
 
-/// Whether `ε(t) > ε_d`, given `cos ε_d`: some pair of corner directions is further apart.
-pub fn exceeds_angle(h: &Hierarchy, tri: &Tri, eye: DVec3, cos_eps: f64) -> bool {
-    let d = corner_directions(h, tri, eye);
-    d[0].dot(d[1]) < cos_eps || d[1].dot(d[2]) < cos_eps || d[2].dot(d[0]) < cos_eps
+/// Whether some two of the directions `d` are more than `acos(cos_eps)` apart, a zero
+/// vector being apart from every other (a corner at the eye: split).
+fn apart(d: [DVec3; 3], cos_eps: f64) -> bool {
+    if cos_eps < 0.0 {
+        let u = d.map(DVec3::normalize_or_zero);
+        return u[0].dot(u[1]) < cos_eps || u[1].dot(u[2]) < cos_eps || u[2].dot(u[0]) < cos_eps;
+    }
+    // `a·b < cos ε_d |a| |b|`, squared where both sides are non-negative: no square root
+    // and no division. Against the unit directions' dot products, the bunny's predicate at
+    // 1080p (paper criterion, one thread, four alternating runs) took 2.75–3.03 s instead of
+    // 3.22–3.40 s.
+    let cos2 = cos_eps * cos_eps;
+    let len2 = d.map(DVec3::length_squared);
+    let pair = |i: usize, j: usize| {
+        let (dot, lens) = (d[i].dot(d[j]), len2[i] * len2[j]);
+        dot < 0.0 || lens == 0.0 || dot * dot < cos2 * lens
+    };
+    pair(0, 1) || pair(1, 2) || pair(2, 0)
 }
 
 /// `B(t)` of leaf `t`: from its own 1-ring when its fans are complete (for the butterfly,
@@ -641,6 +662,47 @@ mod tests {
             let want = (t >= 9 && (t - 9) % 7 == 0 && t < 3 * PLACE_BLOCK as u32 && t % 3 != 0)
                 .then_some(t);
             assert_eq!(r.get(t).map(|s| s.unwrap().0), want, "{t}");
+        }
+    }
+
+    proptest::proptest! {
+        #![proptest_config(fx::proptest_config(2000))]
+
+        /// The squared test without square roots says what the angles say, away from the
+        /// rounding at `ε_d` itself.
+        #[test]
+        fn corners_are_apart_where_their_widest_angle_exceeds_eps(
+            c in proptest::array::uniform3(proptest::array::uniform3(-1e3f64..1e3)),
+            scale in -12i32..12,
+            at_eye in 0usize..6,
+            eps in 1e-6f64..1.5,
+        ) {
+            let s = 2f64.powi(scale);
+            let mut d = c.map(|p| DVec3::from_array(p) * s);
+            if at_eye < 3 {
+                d[at_eye] = DVec3::ZERO;
+            }
+            let got = apart(d, eps.cos());
+            if at_eye < 3 {
+                proptest::prop_assert!(got, "a corner at the eye");
+            } else {
+                let widest = widest_angle(d);
+                if (widest - eps).abs() > 1e-9 * eps.max(1.0) {
+                    proptest::prop_assert_eq!(got, widest > eps, "widest {} eps {}", widest, eps);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn directions_a_pixel_apart_are_told_from_those_just_inside() {
+        // One pixel of a 1080-line, 40° view; corners far off, at an angle of 1.001 and
+        // 0.999 pixels.
+        let eps = 40f64.to_radians() / 1080.0;
+        for (k, want) in [(1.001, true), (0.999, false)] {
+            let a = DVec3::new(0.0, 0.0, 5e4);
+            let b = DVec3::new((eps * k).tan() * 5e4, 0.0, 5e4);
+            assert_eq!(apart([a, b, a], eps.cos()), want, "{k}");
         }
     }
 
