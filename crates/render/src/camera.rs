@@ -171,13 +171,19 @@ impl Camera {
         if z <= 0.0 {
             return None;
         }
-        let s = self.half_height;
-        let (sx, sy) = match self.projection {
-            Projection::Pinhole { .. } => (d.dot(self.right) / (z * s), d.dot(self.up) / (z * s)),
-            Projection::Orthographic { .. } => (d.dot(self.right) / s, d.dot(self.up) / s),
+        // Screen coordinates `d·right / (z s)` and `d·up / (z s)` (no `z` when orthographic)
+        // in `[-1, 1]` over the height, to pixels: one division, not four (the predicate
+        // projects eight corners of every volume it restricts rays to).
+        let s = match self.projection {
+            Projection::Pinhole { .. } => z * self.half_height,
+            Projection::Orthographic { .. } => self.half_height,
         };
         let (w, h) = (f64::from(self.width), f64::from(self.height));
-        Some(((sx * h / w + 1.0) * w / 2.0, (1.0 - sy) * h / 2.0))
+        let k = 0.5 * h / s;
+        Some((
+            d.dot(self.right) * k + 0.5 * w,
+            0.5 * h - d.dot(self.up) * k,
+        ))
     }
 
     /// The offsets in `[0, 1)²` of pixel `(px, py)`'s samples: its centre for one sample,
