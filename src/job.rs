@@ -17,8 +17,9 @@ use subtrace_subdiv::{
 
 use crate::exit::CliError;
 use crate::memory::{
-    ADAPTIVE_RENDER_BYTES_PER_TRIANGLE, UNIFORM_RENDER_BYTES_PER_TRIANGLE, adaptive_leaves_within,
-    budget_origin, default_budget_bytes, gib, uniform_render_estimate_bytes,
+    ADAPTIVE_RENDER_BYTES_PER_TRIANGLE, OCCLUSION_BYTES_PER_PIXEL, PROCESS_BYTES,
+    UNIFORM_RENDER_BYTES_PER_TRIANGLE, adaptive_leaves_within, budget_origin, default_budget_bytes,
+    gib, uniform_render_estimate_bytes,
 };
 use crate::mesh_input::load_mesh;
 use crate::progress::Progress;
@@ -148,7 +149,8 @@ pub fn load(scene: &Scene, times: &mut PhaseTimes) -> Result<Vec<HalfEdgeMesh>, 
 pub struct Budget {
     /// The budget in bytes (a quarter of the machine's memory).
     pub bytes: u64,
-    /// Bytes planned: the film, every uniform render, the adaptive ones made so far.
+    /// Bytes planned: the film, the process itself ([`PROCESS_BYTES`]), the occlusion
+    /// bounds where refinement culls, every uniform render, the adaptive ones made so far.
     pub planned: u64,
 }
 
@@ -172,17 +174,32 @@ pub fn plan(scene: &Scene, meshes: &[HalfEdgeMesh]) -> Result<(Vec<Plan>, Budget
     let o = &scene.config.output;
     let (w, h) = o.size();
     let film = Film::bytes_for(w, h);
-    if film > bytes {
+    if film.saturating_add(PROCESS_BYTES) > bytes {
         return Err(CliError::bad_input(anyhow!(
-            "{}: a {w}×{h} image needs about {:.1} GiB of film ({} bytes per pixel); the budget is {:.1} GiB ({})",
+            "{}: a {w}×{h} image needs about {:.1} GiB of film ({} bytes per pixel); the budget is {:.1} GiB ({}), less {} MiB for the process itself",
             scene.at(o.width.span()),
             gib(film),
             film / (u64::from(w) * u64::from(h)),
             gib(bytes),
-            budget_origin()
+            budget_origin(),
+            PROCESS_BYTES >> 20
         )));
     }
-    let mut planned = film;
+    // The process and, where refinement culls, the occlusion bounds come with the film.
+    let culls = scene.config.subdivision.cull_occluded(has_mirrors(scene))
+        && scene
+            .config
+            .objects
+            .iter()
+            .any(|o| matches!(Plan::of(scene, o), Plan::Adaptive { .. }));
+    let pixels = u64::from(w) * u64::from(h);
+    let mut planned = film
+        + PROCESS_BYTES
+        + if culls {
+            pixels * OCCLUSION_BYTES_PER_PIXEL
+        } else {
+            0
+        };
     let mut plans = Vec::with_capacity(meshes.len());
     for (o, mesh) in scene.config.objects.iter().zip(meshes) {
         let plan = Plan::of(scene, o);

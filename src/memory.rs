@@ -22,6 +22,18 @@ pub fn default_budget_bytes() -> u64 {
     total.map_or(4 << 30, |t| t / 4)
 }
 
+/// What a render holds besides what it plans (its code, thread stacks, the allocator's
+/// arenas, the scene's meshes), kept out of every budget: 16 MiB. Measured: 5.7 MB peak
+/// resident for a whole render of `figure1.toml` at 32×24 (`/usr/bin/time -v`, two
+/// threads). Without it, small budgets were passed by about that much (`knot.toml` at
+/// 640×480 under 80 MiB peaked at 85 MB).
+pub const PROCESS_BYTES: u64 = 16 << 20;
+
+/// The occlusion bounds' bytes per pixel (a pixel's bound and the nearest first hit of its
+/// rays, 32 bits each; `subtrace_render::DepthBounds`), counted with the film when
+/// adaptive refinement culls what lies behind the first surface.
+pub const OCCLUSION_BYTES_PER_PIXEL: u64 = 8;
+
 /// The peak memory of uniform subdivision (all levels kept, positions in f64) per output
 /// triangle, with headroom: 100 bytes. Measured: 77 bytes (peak RSS 289 MB for the bunny at
 /// level 5, 3.76M triangles, `examples/uniform_loop`), plus the output's positions.
@@ -54,7 +66,8 @@ pub fn uniform_render_estimate_bytes(faces: usize, levels: u32) -> u64 {
 }
 
 /// The peak memory of an adaptive render per output triangle: the hierarchy, the
-/// tessellation, the render mesh and the BVH build (the film is counted on its own), with
+/// tessellation, the render mesh and the BVH build (the film, [`PROCESS_BYTES`] and the
+/// occlusion bounds are counted on their own), with
 /// headroom: 320 bytes. Measured with `subtrace render SCENE --set output.width=1920 --set
 /// output.height=1080 --set subdivision.criterion=paper` (release, budget raised with
 /// `SUBTRACE_MEMORY_BUDGET_MIB=16000`), peak resident set less the 114 MB of film:
@@ -62,6 +75,11 @@ pub fn uniform_render_estimate_bytes(faces: usize, levels: u32) -> u64 {
 /// 208 bytes; `knot.toml` (butterfly) 1.40 M in 479 MB, 260 bytes (a fixed part of the
 /// process weighs more at this size); `default.toml` 6.22 M in 1196–1288 MB, 174–189
 /// bytes. (Before the BVH was built in groups it was 413–458 bytes, and this was 500.)
+/// Again on 2026-12-22, two threads, budget 20000 MiB: every shipped scene at that size
+/// and criterion peaked at 146–173 bytes less the film (`field.toml` the most), the bunny
+/// at 3840×2160 (50.9 M) at 160; but small renders with the error criterion weigh more a
+/// triangle (`knot.toml` at 640×480, 256 k triangles: about 290 bytes above the film and
+/// the process), so the headroom stays.
 pub const ADAPTIVE_RENDER_BYTES_PER_TRIANGLE: u64 = 320;
 
 /// Stitching makes more triangles than leaves (a leaf with hanging vertices becomes two to

@@ -4,6 +4,8 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+use subtrace::memory::{ADAPTIVE_RENDER_BYTES_PER_TRIANGLE, PROCESS_BYTES};
+
 fn subtrace(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_subtrace"))
         .args(args)
@@ -266,7 +268,8 @@ fn adaptive_refinement_stops_within_the_memory_budget_and_says_so() {
         "{err}"
     );
     let free = read()["triangles"].as_u64().unwrap();
-    // 40 MiB: the film takes 4 MiB, 320 bytes per triangle leaves room for about 118 k.
+    // 40 MiB: the film takes 4 MiB and the process 16 MiB; 320 bytes per triangle leaves
+    // room for about 50 k.
     let o = run("40");
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
@@ -276,10 +279,63 @@ fn adaptive_refinement_stops_within_the_memory_budget_and_says_so() {
     let triangles = s["triangles"].as_u64().unwrap();
     assert_eq!(s["memory_budget_bytes"].as_u64(), Some(40 << 20));
     assert!(
-        triangles < free && triangles * 320 + 320 * 240 * 55 <= 40 << 20,
+        triangles < free
+            && triangles * ADAPTIVE_RENDER_BYTES_PER_TRIANGLE + 320 * 240 * 55 + PROCESS_BYTES
+                <= 40 << 20,
         "{triangles} triangles within 40 MiB (unbounded: {free})"
     );
     assert!(out.exists(), "the image is still written");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn adaptive_renders_stopped_by_the_budget_peak_within_it() {
+    // What the process really holds, not only what it plans: the butterfly knot with the
+    // error criterion (culling, so the occlusion bounds too) and the bunny with the
+    // paper's, each at 640×480 under a budget that stops its refinement. The knot under 80
+    // MiB peaked at 85 MB before the process's own 16 MiB and the occlusion bounds were
+    // planned; now 65 MB (and the bunny 146 MB of 315).
+    let dir = scratch("peak");
+    for (scene, mib, sets) in [
+        ("knot", "80", &[][..]),
+        ("bunny", "300", &["subdivision.criterion=paper"][..]),
+    ] {
+        let stats = dir.join(format!("{scene}.json"));
+        let mut args = vec![
+            "render".to_string(),
+            root()
+                .join(format!("data/scenes/{scene}.toml"))
+                .to_string_lossy()
+                .into_owned(),
+            "-o".to_string(),
+            dir.join(format!("{scene}.png"))
+                .to_string_lossy()
+                .into_owned(),
+            "--stats".to_string(),
+            stats.to_string_lossy().into_owned(),
+        ];
+        for set in ["output.width=640", "output.height=480"].iter().chain(sets) {
+            args.extend(["--set".to_string(), (*set).to_string()]);
+        }
+        let o = Command::new(env!("CARGO_BIN_EXE_subtrace"))
+            .env("SUBTRACE_MEMORY_BUDGET_MIB", mib)
+            .args(&args)
+            .output()
+            .expect("runs");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "{scene}: {err}");
+        assert!(err.contains("by the memory budget"), "{scene}: {err}");
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+        let (peak, budget) = (
+            s["peak_memory_bytes"].as_u64().unwrap(),
+            s["memory_budget_bytes"].as_u64().unwrap(),
+        );
+        assert!(
+            peak <= budget,
+            "{scene}: peak {peak} bytes over the budget of {budget}"
+        );
+    }
     std::fs::remove_dir_all(&dir).ok();
 }
 
