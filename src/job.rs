@@ -19,7 +19,7 @@ use crate::exit::CliError;
 use crate::memory::{
     ADAPTIVE_RENDER_BYTES_PER_TRIANGLE, OCCLUSION_BYTES_PER_PIXEL, PROCESS_BYTES,
     UNIFORM_RENDER_BYTES_PER_TRIANGLE, adaptive_leaves_within, budget_origin, default_budget_bytes,
-    gib, uniform_render_estimate_bytes,
+    size_text, uniform_render_estimate_bytes,
 };
 use crate::mesh_input::load_mesh;
 use crate::progress::Progress;
@@ -176,11 +176,11 @@ pub fn plan(scene: &Scene, meshes: &[HalfEdgeMesh]) -> Result<(Vec<Plan>, Budget
     let film = Film::bytes_for(w, h);
     if film.saturating_add(PROCESS_BYTES) > bytes {
         return Err(CliError::bad_input(anyhow!(
-            "{}: a {w}×{h} image needs about {:.1} GiB of film ({} bytes per pixel); the budget is {:.1} GiB ({}), less {} MiB for the process itself",
+            "{}: a {w}×{h} image needs about {} of film ({} bytes per pixel); the budget is {} ({}), less {} MiB for the process itself",
             scene.at(o.width.span()),
-            gib(film),
+            size_text(film),
             film / (u64::from(w) * u64::from(h)),
-            gib(bytes),
+            size_text(bytes),
             budget_origin(),
             PROCESS_BYTES >> 20
         )));
@@ -208,11 +208,11 @@ pub fn plan(scene: &Scene, meshes: &[HalfEdgeMesh]) -> Result<(Vec<Plan>, Budget
                 planned.saturating_add(uniform_render_estimate_bytes(mesh.num_faces(), levels));
             if planned > bytes {
                 return Err(CliError::bad_input(anyhow!(
-                    "{}: rendering {} triangles uniformly subdivided to level {levels} needs about {:.1} GiB with the film (about {UNIFORM_RENDER_BYTES_PER_TRIANGLE} bytes per output triangle); the budget is {:.1} GiB ({})",
+                    "{}: rendering {} triangles uniformly subdivided to level {levels} needs about {} with the film (about {UNIFORM_RENDER_BYTES_PER_TRIANGLE} bytes per output triangle); the budget is {} ({})",
                     scene.at(scene.config.subdivision.levels.span()),
                     mesh.num_faces(),
-                    gib(planned),
-                    gib(bytes),
+                    size_text(planned),
+                    size_text(bytes),
                     budget_origin()
                 )));
             }
@@ -458,11 +458,11 @@ impl Refining {
         match st.stop {
             StopReason::Converged => {}
             StopReason::MaxTriangles if self.by_budget => eprintln!(
-                "warning: {}: object {}: refinement stopped at {} leaves by the memory budget ({:.1} GiB, {}; at about {ADAPTIVE_RENDER_BYTES_PER_TRIANGLE} bytes per triangle); the image is coarser than subdivision.criterion asks",
+                "warning: {}: object {}: refinement stopped at {} leaves by the memory budget ({}, {}; at about {ADAPTIVE_RENDER_BYTES_PER_TRIANGLE} bytes per triangle); the image is coarser than subdivision.criterion asks",
                 scene.path.display(),
                 self.index + 1,
                 st.leaves,
-                gib(budget.bytes),
+                size_text(budget.bytes),
                 budget_origin()
             ),
             stop => eprintln!(

@@ -111,7 +111,26 @@ fn budget_variable_mib() -> Option<u64> {
         .filter(|&m| m > 0)
 }
 
-/// `bytes` in GiB, for messages.
-pub fn gib(bytes: u64) -> f64 {
-    bytes as f64 / f64::from(1u32 << 30)
+/// `bytes` for messages: in GiB to a tenth from 1 GiB up, else in whole MiB (a budget of
+/// 40 MiB reads "40 MiB", not "0.0 GiB").
+pub fn size_text(bytes: u64) -> String {
+    if bytes >= 1 << 30 {
+        format!("{:.1} GiB", bytes as f64 / f64::from(1u32 << 30))
+    } else {
+        format!("{} MiB", (bytes + (1 << 19)) >> 20)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sizes_read_in_mib_below_a_gib_and_in_gib_above() {
+        assert_eq!(size_text(40 << 20), "40 MiB");
+        assert_eq!(size_text((40 << 20) + (1 << 19)), "41 MiB");
+        assert_eq!(size_text((1 << 30) - 1), "1024 MiB");
+        assert_eq!(size_text(1 << 30), "1.0 GiB");
+        assert_eq!(size_text(6_319_033_344), "5.9 GiB");
+    }
 }

@@ -273,7 +273,7 @@ fn adaptive_refinement_stops_within_the_memory_budget_and_says_so() {
     let o = run("40");
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
-    assert!(err.contains("by the memory budget (0.0 GiB"), "{err}");
+    assert!(err.contains("by the memory budget (40 MiB"), "{err}");
     assert!(err.contains("set by SUBTRACE_MEMORY_BUDGET_MIB"), "{err}");
     let s = read();
     let triangles = s["triangles"].as_u64().unwrap();
