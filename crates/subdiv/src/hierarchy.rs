@@ -47,7 +47,8 @@ pub struct Tri {
     pub(crate) boundary: u8,
     /// Bit `j`: edge `j` lies on a tagged crease edge of the input.
     pub(crate) crease: u8,
-    /// Scratch mark for set membership during a pass (always `false` between passes).
+    /// Scratch mark for set membership during a pass: a leaf of `Q` from its gathering to
+    /// its split, which clears it (always `false` between passes).
     pub(crate) marked: bool,
 }
 
@@ -185,6 +186,12 @@ pub enum HierarchyError {
         tri: u32,
         /// What is missing.
         why: &'static str,
+    },
+    /// A triangle still carries the scratch mark of a pass.
+    #[error("triangle {tri}: marked between passes")]
+    Marked {
+        /// The triangle.
+        tri: u32,
     },
 }
 
@@ -444,7 +451,10 @@ impl Hierarchy {
             parent: t,
             base: self.base(t),
         });
-        self.tris[t as usize].child = first;
+        let tri = &mut self.tris[t as usize];
+        tri.child = first;
+        // A leaf of `Q` is unmarked by its split (`local_area.rs`).
+        tri.marked = false;
     }
 
     /// The position of level vertex `lv` (crate-internal: `lv` must exist).
@@ -601,8 +611,8 @@ impl Hierarchy {
 
     /// Checks the hierarchy's invariants: symmetric neighbour links over the same edge,
     /// canonical children, the existence rule for every split triangle (every triangle
-    /// sharing a vertex with it exists at its level), and edge-adjacent leaves at most one
-    /// level apart.
+    /// sharing a vertex with it exists at its level), edge-adjacent leaves at most one
+    /// level apart, and no triangle left marked by a pass.
     ///
     /// # Errors
     ///
@@ -611,6 +621,9 @@ impl Hierarchy {
         let mut fan = Vec::new();
         for (i, t) in self.tris.iter().enumerate() {
             let ti = i as u32;
+            if t.marked {
+                return Err(HierarchyError::Marked { tri: ti });
+            }
             for j in 0..3 {
                 if let Some((n, jn)) = t.neighbour(j) {
                     let nt = &self.tris[n as usize];
@@ -810,5 +823,14 @@ mod tests {
             one_sided.validate(),
             Err(HierarchyError::BadNeighbour { .. })
         ));
+
+        // A pass's scratch mark left behind (a leaf of Q that was not split).
+        assert_eq!(h.validate(), Ok(()));
+        let mut marked = h.clone();
+        marked.tris[c as usize + 1].marked = true;
+        assert_eq!(
+            marked.validate(),
+            Err(HierarchyError::Marked { tri: c + 1 })
+        );
     }
 }

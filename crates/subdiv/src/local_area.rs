@@ -184,7 +184,9 @@ impl Growth {
             }
         }
         // Q is in a deterministic order (selected leaves in order, their fans in order).
-        self.unmark(&q);
+        // Its marks stay until its leaves are split: each split clears its leaf's
+        // (`Hierarchy::adopt`), so no serial pass over Q unmarks them; a stop unmarks the
+        // rest.
         counts.split = q.len();
         // In Q's order, a chunk at a time, its leaves' points made ahead in parallel and
         // each run of leaves that have them split at once (`split_run.rs`); where they were
@@ -205,17 +207,24 @@ impl Growth {
                 }
                 // The run before it first, then its closure and split.
                 if self.split_run(&run) {
+                    self.unmark(&q);
                     return (counts, true);
                 }
                 run.clear();
                 if self.ensure_fans(u, &mut counts.closure) || self.split_gathered(u) {
+                    self.unmark(&q);
                     return (counts, true);
                 }
             }
             if self.split_run(&run) {
+                self.unmark(&q);
                 return (counts, true);
             }
         }
+        debug_assert!(
+            q.iter().all(|&u| !self.hierarchy.tris[u as usize].marked),
+            "every leaf of Q is split, and so unmarked"
+        );
         (counts, false)
     }
 
