@@ -296,7 +296,7 @@ impl AdaptiveRefiner {
         let h = &self.growth.hierarchy;
         RefineStats {
             leaves: self.growth.leaves,
-            deepest_level: h.leaves().map(|(_, t)| t.level).max().unwrap_or(0),
+            deepest_level: h.deepest_level(),
             bytes: h.bytes(),
             base_triangles: h.base_count(),
             ..self.stats.clone()

@@ -187,6 +187,14 @@ pub enum HierarchyError {
         /// What is missing.
         why: &'static str,
     },
+    /// [`Hierarchy::deepest_level`] is not the level of the deepest triangle.
+    #[error("the deepest level is kept as {kept}, but the deepest triangle is at {found}")]
+    DeepestLevel {
+        /// The level kept.
+        kept: u8,
+        /// The deepest triangle's level.
+        found: u8,
+    },
     /// A triangle still carries the scratch mark of a pass.
     #[error("triangle {tri}: marked between passes")]
     Marked {
@@ -243,6 +251,9 @@ pub struct Hierarchy {
     /// The vertices whose crease edges part their faces into two or more sides (crease
     /// vertices and corners), by vertex identity.
     pub(crate) sides: FxHashMap<u32, Sides>,
+    /// The deepest level of a triangle (so of a leaf: a triangle's children are deeper),
+    /// kept by [`Hierarchy::adopt`].
+    deepest: u8,
 }
 
 /// The edge (or corner) after `j`, counter-clockwise.
@@ -313,6 +324,7 @@ impl Hierarchy {
             level_vertices,
             vertices,
             sides: FxHashMap::default(),
+            deepest: 0,
         }
     }
 
@@ -381,6 +393,12 @@ impl Hierarchy {
     #[inline]
     pub(crate) fn identity(&self, lv: u32) -> &Vertex {
         &self.vertices[self.level_vertices[lv as usize].vertex as usize]
+    }
+
+    /// The deepest level of a leaf (0 before any split), kept as triangles are split
+    /// rather than read from every record.
+    pub fn deepest_level(&self) -> u8 {
+        self.deepest
     }
 
     /// Bytes held by the hierarchy's arrays.
@@ -453,6 +471,7 @@ impl Hierarchy {
         });
         let tri = &mut self.tris[t as usize];
         tri.child = first;
+        self.deepest = self.deepest.max(tri.level + 1);
         // A leaf of `Q` is unmarked by its split (`local_area.rs`).
         tri.marked = false;
     }
@@ -612,18 +631,26 @@ impl Hierarchy {
     /// Checks the hierarchy's invariants: symmetric neighbour links over the same edge,
     /// canonical children, the existence rule for every split triangle (every triangle
     /// sharing a vertex with it exists at its level), edge-adjacent leaves at most one
-    /// level apart, and no triangle left marked by a pass.
+    /// level apart, no triangle left marked by a pass, and the deepest level kept right.
     ///
     /// # Errors
     ///
     /// The first broken invariant.
     pub fn validate(&self) -> Result<(), HierarchyError> {
+        let found = self.tris.iter().map(|t| t.level).max().unwrap_or(0);
+        if found != self.deepest {
+            return Err(HierarchyError::DeepestLevel {
+                kept: self.deepest,
+                found,
+            });
+        }
         let mut fan = Vec::new();
         for (i, t) in self.tris.iter().enumerate() {
             let ti = i as u32;
             if t.marked {
                 return Err(HierarchyError::Marked { tri: ti });
             }
+
             for j in 0..3 {
                 if let Some((n, jn)) = t.neighbour(j) {
                     let nt = &self.tris[n as usize];
@@ -831,6 +858,20 @@ mod tests {
         assert_eq!(
             marked.validate(),
             Err(HierarchyError::Marked { tri: c + 1 })
+        );
+
+        // The deepest level, kept as triangles are split, is the deepest triangle's.
+        let found = h.tris.iter().map(|t| t.level).max().unwrap();
+        assert!(found >= 2, "a hierarchy of several levels");
+        assert_eq!(h.deepest_level(), found);
+        let mut shallow = h.clone();
+        shallow.deepest -= 1;
+        assert_eq!(
+            shallow.validate(),
+            Err(HierarchyError::DeepestLevel {
+                kept: found - 1,
+                found
+            })
         );
     }
 }
