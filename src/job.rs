@@ -185,13 +185,15 @@ pub fn plan(scene: &Scene, meshes: &[HalfEdgeMesh]) -> Result<(Vec<Plan>, Budget
             PROCESS_BYTES >> 20
         )));
     }
+    let plans: Vec<Plan> = scene
+        .config
+        .objects
+        .iter()
+        .map(|o| Plan::of(scene, o))
+        .collect();
     // The process and, where refinement culls, the occlusion bounds come with the film.
     let culls = scene.config.subdivision.cull_occluded(has_mirrors(scene))
-        && scene
-            .config
-            .objects
-            .iter()
-            .any(|o| matches!(Plan::of(scene, o), Plan::Adaptive { .. }));
+        && plans.iter().any(|p| matches!(p, Plan::Adaptive { .. }));
     let pixels = u64::from(w) * u64::from(h);
     let mut planned = film
         + PROCESS_BYTES
@@ -200,10 +202,8 @@ pub fn plan(scene: &Scene, meshes: &[HalfEdgeMesh]) -> Result<(Vec<Plan>, Budget
         } else {
             0
         };
-    let mut plans = Vec::with_capacity(meshes.len());
-    for (o, mesh) in scene.config.objects.iter().zip(meshes) {
-        let plan = Plan::of(scene, o);
-        if let Plan::Uniform { levels, .. } = plan {
+    for (plan, mesh) in plans.iter().zip(meshes) {
+        if let Plan::Uniform { levels, .. } = *plan {
             planned =
                 planned.saturating_add(uniform_render_estimate_bytes(mesh.num_faces(), levels));
             if planned > bytes {
@@ -217,7 +217,6 @@ pub fn plan(scene: &Scene, meshes: &[HalfEdgeMesh]) -> Result<(Vec<Plan>, Budget
                 )));
             }
         }
-        plans.push(plan);
     }
     Ok((plans, Budget { bytes, planned }))
 }

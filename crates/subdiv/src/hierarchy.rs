@@ -650,7 +650,6 @@ impl Hierarchy {
             if t.marked {
                 return Err(HierarchyError::Marked { tri: ti });
             }
-
             for j in 0..3 {
                 if let Some((n, jn)) = t.neighbour(j) {
                     let nt = &self.tris[n as usize];
