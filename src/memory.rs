@@ -23,10 +23,10 @@ pub fn default_budget_bytes() -> u64 {
 }
 
 /// What a render holds besides what it plans (its code, thread stacks, the allocator's
-/// arenas, the scene's meshes), kept out of every budget: 16 MiB. Measured: 5.7 MB peak
-/// resident for a whole render of `figure1.toml` at 32×24 (`/usr/bin/time -v`, two
-/// threads). Without it, small budgets were passed by about that much (`knot.toml` at
-/// 640×480 under 80 MiB peaked at 85 MB).
+/// arenas; a large input mesh is not counted), kept out of every budget: 16 MiB. Measured:
+/// 5.7 MB peak resident for a whole render of `figure1.toml` at 32×24 (`/usr/bin/time
+/// -v`, two threads). Without it, small budgets were passed (`knot.toml` at 640×480 under
+/// 80 MiB peaked at 85 MB of 84).
 pub const PROCESS_BYTES: u64 = 16 << 20;
 
 /// The occlusion bounds' bytes per pixel (a pixel's bound and the nearest first hit of its

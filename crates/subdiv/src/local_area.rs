@@ -188,11 +188,25 @@ impl Growth {
         // (`Hierarchy::adopt`), so no serial pass over Q unmarks them; a stop unmarks the
         // rest.
         counts.split = q.len();
-        // In Q's order, a chunk at a time, its leaves' points made ahead in parallel and
-        // each run of leaves that have them split at once (`split_run.rs`); where they were
-        // not made (its fans incomplete then), its closure and split as they come.
+        let stopped = self.split_in_order(&q, ahead, &mut counts.closure);
+        if stopped {
+            self.unmark(&q);
+        }
+        debug_assert!(
+            q.iter().all(|&u| !self.hierarchy.tris[u as usize].marked),
+            "every leaf of Q is split, and so unmarked"
+        );
+        (counts, stopped)
+    }
+
+    /// Splits the leaves of `q` in its order, chunks of `ahead` at a time (all at once if
+    /// 0), each chunk's points made ahead in parallel and each run of leaves that have them
+    /// split at once (`split_run.rs`); where they were not made (its fans incomplete then),
+    /// its closure and split as they come. Returns whether `max_triangles` stopped it.
+    fn split_in_order(&mut self, q: &[u32], ahead: usize, closure: &mut usize) -> bool {
         let mut points = Vec::new();
-        for chunk in q.chunks(chunk_of(q.len())) {
+        let size = if ahead > 0 { ahead } else { q.len().max(1) };
+        for chunk in q.chunks(size) {
             if ahead > 0 {
                 self.prepare(chunk, &mut points);
             }
@@ -207,25 +221,18 @@ impl Growth {
                 }
                 // The run before it first, then its closure and split.
                 if self.split_run(&run) {
-                    self.unmark(&q);
-                    return (counts, true);
+                    return true;
                 }
                 run.clear();
-                if self.ensure_fans(u, &mut counts.closure) || self.split_gathered(u) {
-                    self.unmark(&q);
-                    return (counts, true);
+                if self.ensure_fans(u, closure) || self.split_gathered(u) {
+                    return true;
                 }
             }
             if self.split_run(&run) {
-                self.unmark(&q);
-                return (counts, true);
+                return true;
             }
         }
-        debug_assert!(
-            q.iter().all(|&u| !self.hierarchy.tris[u as usize].marked),
-            "every leaf of Q is split, and so unmarked"
-        );
-        (counts, false)
+        false
     }
 
     /// The triangles of the fans of `chunk`'s leaves, listed in parallel from the hierarchy
