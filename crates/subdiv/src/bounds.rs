@@ -45,21 +45,20 @@ pub fn patch_volume(h: &Hierarchy, tri: &Tri, patch: &mut Patch) -> Option<Bound
     let corners = tri.v.map(|lv| h.pos(lv));
     match h.scheme {
         Scheme::Loop => {
-            let points = || {
-                corners.iter().copied().chain(
-                    patch
-                        .fans
-                        .iter()
-                        .flat_map(|f| f.ring.iter().map(|&lv| h.pos(lv))),
-                )
-            };
-            let vol = BoundingVolume::of_points(points()).expect("three corners");
+            // The corners and the rings, read once for the box and the slab.
+            let points = &mut patch.points;
+            points.clear();
+            points.extend(corners);
+            for f in &patch.fans {
+                points.extend(f.ring.iter().map(|&lv| h.pos(lv)));
+            }
+            let vol = BoundingVolume::of_points(points.iter().copied()).expect("three corners");
             Some(
                 match (corners[1] - corners[0])
                     .cross(corners[2] - corners[0])
                     .try_normalize()
                 {
-                    Some(n) => vol.with_slab(n, points()),
+                    Some(n) => vol.with_slab(n, points.iter().copied()),
                     None => vol,
                 },
             )

@@ -116,6 +116,8 @@ pub struct Patch {
     pub(crate) memo: PatchMemo,
     /// Scratch: level-`k + 1` points around each corner (`crate::image_error`).
     pub(crate) rings: [Vec<DVec3>; 3],
+    /// Scratch: the control points of the triangle's 1-ring (`crate::bounds`).
+    pub(crate) points: Vec<DVec3>,
 }
 
 /// Values the butterfly's volume, `G` and normal cone all read, made once per gather.

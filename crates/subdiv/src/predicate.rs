@@ -261,15 +261,17 @@ const INTERIOR: f64 = 4.0 / 3.0;
 /// its corners. The
 /// second is the silhouette test's estimate: a leaf it does not find edge-on has limit
 /// normals of one sign against the lines of sight (`tests/bounds.rs`), and here that sign is
-/// away; it culls the many coarse leaves whose control cone is too wide to decide.
+/// away; it culls the many coarse leaves whose control cone is too wide to decide. `scratch`
+/// is [`faces_away`]'s.
 fn back_facing<V: View>(
     h: &Hierarchy,
     patch: &Patch,
     cone: Option<&NormalCone>,
     volume: &BoundingVolume,
     view: &V,
+    scratch: &mut Vec<DVec3>,
 ) -> bool {
-    faces_away(h, patch, volume, view.eye())
+    faces_away(h, patch, volume, view.eye(), scratch)
         || cone.is_some_and(|cone| cone.turned_away(cone.corners.map(|p| view.sight(p))))
 }
 
@@ -280,14 +282,16 @@ fn back_facing<V: View>(
 ///
 /// The control faces' normal cone is the usual estimate of the limit patch's normals, not a
 /// proven bound; the test widens it by a quarter, and refuses (returns `false`) when the
-/// cone is wider than 60° or the eye is inside the volume's bounding sphere.
+/// cone is wider than 60° or the eye is inside the volume's bounding sphere. `normals` is
+/// scratch (the face normals), so that no call allocates.
 pub(crate) fn faces_away(
     h: &Hierarchy,
     patch: &Patch,
     volume: &BoundingVolume,
     eye: DVec3,
+    normals: &mut Vec<DVec3>,
 ) -> bool {
-    let mut normals = Vec::with_capacity(24);
+    normals.clear();
     for fan in &patch.fans {
         let c = h.pos(fan.center);
         let n = fan.ring.len();
@@ -522,7 +526,7 @@ impl<R: RaySet> Predicate<R> {
                     // leaves are not refined even where they cast a shadow's edge, and the
                     // normal cone would leave more of those coarse.
                     match criterion {
-                        Criterion::Paper if cull && faces_away(h, patch, &volume, eye) => {
+                        Criterion::Paper if cull && faces_away(h, patch, &volume, eye, scratch) => {
                             return None;
                         }
                         Criterion::Paper => {}
@@ -530,8 +534,8 @@ impl<R: RaySet> Predicate<R> {
                             // The normal cone, made once: culling, the terminator and the
                             // error rules all read it.
                             let cone = NormalCone::of(h, tri, at, patch);
-                            let hidden =
-                                cull && back_facing(h, patch, cone.as_ref(), &volume, view);
+                            let hidden = cull
+                                && back_facing(h, patch, cone.as_ref(), &volume, view, scratch);
                             let pixel = view.pixel_size(&volume);
                             // A leaf no frame ray sees, facing away from the eye or behind
                             // the first surface, is seen only through the edge of the
@@ -762,9 +766,9 @@ mod tests {
                 for (t, tri) in h.leaves() {
                     let (volume, source) = volume_and_source(h, t, &mut patch);
                     let at = &h.tris[source as usize];
-                    let control = faces_away(h, &patch, &volume, view.eye);
+                    let control = faces_away(h, &patch, &volume, view.eye, &mut Vec::new());
                     let cone = NormalCone::of(h, tri, at, &mut patch);
-                    if !back_facing(h, &patch, cone.as_ref(), &volume, &view) {
+                    if !back_facing(h, &patch, cone.as_ref(), &volume, &view, &mut Vec::new()) {
                         continue;
                     }
                     by_cone += usize::from(!control);
