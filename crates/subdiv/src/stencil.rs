@@ -22,6 +22,29 @@ fn beta(n: usize) -> f64 {
     t.get(n).copied().unwrap_or_else(|| loop_scheme::beta(n))
 }
 
+/// Loop's limit weight `chi(n)`, tabulated as [`beta`] is (each limit evaluated would
+/// otherwise take a cosine).
+fn chi(n: usize) -> f64 {
+    static TABLE: OnceLock<[f64; 64]> = OnceLock::new();
+    let t = TABLE
+        .get_or_init(|| std::array::from_fn(|n| if n == 0 { 0.0 } else { loop_scheme::chi(n) }));
+    t.get(n).copied().unwrap_or_else(|| loop_scheme::chi(n))
+}
+
+/// [`loop_scheme::limit_position`] of `nb`, its smooth weights from the table.
+fn limit_position_of(nb: &VertexNeighbourhood) -> crate::scheme::VertexMask {
+    match nb.kind {
+        VertexKind::Smooth if nb.valence > 0 => {
+            let chi = chi(nb.valence);
+            crate::scheme::VertexMask {
+                center: 1.0 - nb.valence as f64 * chi,
+                ring: crate::scheme::RingWeights::Uniform(chi),
+            }
+        }
+        _ => loop_scheme::limit_position(nb),
+    }
+}
+
 /// Butterfly edge masks, made once per kind of edge (masks with ring weights allocate).
 #[derive(Clone, Debug, Default)]
 pub struct ButterflyMasks {
@@ -172,7 +195,7 @@ fn limit_position_mask<A: Attribute>(
 ) -> crate::scheme::VertexMask {
     match n.dart() {
         Some(at) => loop_scheme::dart_limit_position(ring_len, at),
-        None => loop_scheme::limit_position(&described(n, ring_len)),
+        None => limit_position_of(&described(n, ring_len)),
     }
 }
 
@@ -429,5 +452,23 @@ mod tests {
             assert!((beta(n) - loop_scheme::beta(n)).abs() == 0.0);
         }
         assert_eq!(beta(100), loop_scheme::beta(100));
+    }
+
+    #[test]
+    fn tabulated_smooth_limit_masks_are_the_schemes_to_the_bit() {
+        for n in 1..80 {
+            let nb = VertexNeighbourhood::smooth(n);
+            assert_eq!(
+                limit_position_of(&nb),
+                loop_scheme::limit_position(&nb),
+                "n = {n}"
+            );
+            assert_eq!(chi(n).to_bits(), loop_scheme::chi(n).to_bits(), "n = {n}");
+        }
+        let crease = VertexNeighbourhood::classify(6, false, &[0, 3], false);
+        assert_eq!(
+            limit_position_of(&crease),
+            loop_scheme::limit_position(&crease)
+        );
     }
 }
