@@ -360,7 +360,7 @@ pub(crate) fn midpoint_normal_error(
         return None;
     }
     let mut worst: f64 = 0.0;
-    let next = NextLevel::of(h, tri, &patch.fans, [true; 3], scratch);
+    let next = NextLevel::of(h, tri, &patch.fans, [true; 3], [None; 3], scratch);
     for (pe, ne) in next.limits.into_iter().flatten() {
         let d = sight(pe);
         let dn = nf.dot(d);

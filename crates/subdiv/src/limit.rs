@@ -69,7 +69,9 @@ pub struct NextLevel {
 }
 
 impl NextLevel {
-    /// The level-`k + 1` points of `tri` (Loop) and the limits of the edges in `need`.
+    /// The level-`k + 1` points of `tri` (Loop) and the limits of the edges in `need`. An
+    /// edge point in `made` (a split neighbour's, the same value: see above) is read, not
+    /// made again.
     ///
     /// # Panics
     ///
@@ -79,6 +81,7 @@ impl NextLevel {
         tri: &Tri,
         fans: &[Fan; 3],
         need: [bool; 3],
+        made: [Option<DVec3>; 3],
         scratch: &mut Vec<DVec3>,
     ) -> Self {
         let mut out = NextLevel::default();
@@ -90,10 +93,12 @@ impl NextLevel {
             fa.position_of(b).expect("b in a's ring")
         };
         out.edges = std::array::from_fn(|j| {
-            stencil::loop_edge_point(&FanEdge {
-                h,
-                fan: &fans[j],
-                j: ring_pos(j),
+            made[j].unwrap_or_else(|| {
+                stencil::loop_edge_point(&FanEdge {
+                    h,
+                    fan: &fans[j],
+                    j: ring_pos(j),
+                })
             })
         });
         for j in (0..3).filter(|&j| need[j]) {

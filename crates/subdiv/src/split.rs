@@ -89,7 +89,8 @@ impl Growth {
                         h.tris[n as usize].is_leaf() && order.get(&n).is_none_or(|&p| p > i)
                     }
                 });
-                Some(s.points(h, tri, need))
+                let made = std::array::from_fn(|j| h.shared_midpoint(u, j).map(|m| h.pos(m)));
+                Some(s.points(h, tri, need, made))
             })
             .collect_into_vec(out);
     }
@@ -131,8 +132,13 @@ impl Splitter {
         debug_assert!(
             self.patch.fans[0].center == tri.v[0] && self.patch.fans[2].center == tri.v[2]
         );
-        let need = std::array::from_fn(|j| h.shared_midpoint(t, j).is_none());
-        let points = self.points(h, &tri, need);
+        let shared: [Option<u32>; 3] = std::array::from_fn(|j| h.shared_midpoint(t, j));
+        let points = self.points(
+            h,
+            &tri,
+            shared.map(|m| m.is_none()),
+            shared.map(|m| m.map(|m| h.pos(m))),
+        );
         self.split_with(h, t, &points);
     }
 
@@ -140,10 +146,17 @@ impl Splitter {
     /// (so they can be made before the split, in parallel with others): the vertex points
     /// of its corners, the edge points of its edges, and the limits (and crease sides) of
     /// the edge points in `need`. The butterfly's edge points are made for `need` only,
-    /// each its own limit with a zero normal (its normals come from the tessellation).
-    pub(crate) fn points(&mut self, h: &Hierarchy, tri: &Tri, need: [bool; 3]) -> NextLevel {
+    /// each its own limit with a zero normal (its normals come from the tessellation). The
+    /// Loop edge points in `made` (split neighbours') are read, not made again.
+    pub(crate) fn points(
+        &mut self,
+        h: &Hierarchy,
+        tri: &Tri,
+        need: [bool; 3],
+        made: [Option<DVec3>; 3],
+    ) -> NextLevel {
         match h.scheme {
-            Scheme::Loop => NextLevel::of(h, tri, &self.patch.fans, need, &mut self.scratch),
+            Scheme::Loop => NextLevel::of(h, tri, &self.patch.fans, need, made, &mut self.scratch),
             Scheme::Butterfly => {
                 let mut out = NextLevel::default();
                 for (i, fan) in self.patch.fans.iter().enumerate() {
