@@ -51,10 +51,17 @@ pub fn vertex_sides(h: &Hierarchy, fan: &Fan, scratch: &mut Vec<DVec3>) -> Optio
 /// of its corners, the edge points of its edges, and for each edge `need`ed the limit
 /// position and normal of its edge point, from the edge point's virtual ring `[b', bc, ca,
 /// a', ad, bd]` (`[b', bc, ca, a']` on the boundary), and on a tagged crease inside the
-/// mesh the normals of its two sides (`stencil::loop_sector_normals`). Each vertex point
-/// and edge point is made once, and is the same value, bit for bit, whichever fan makes it
-/// ([`crate::stencil::vertex_point`], [`crate::stencil::edge_point`]): an edge point's sums
-/// `a + b` and `c + d` do not depend on the order of their terms.
+/// mesh the normals of its two sides (`stencil::loop_sector_normals`).
+///
+/// An edge point is the same value, bit for bit, whichever of its two triangles makes it
+/// ([`crate::stencil::loop_edge_point`]: its sums `a + b` and `c + d` do not depend on the
+/// order of their terms), so a split reads the ones its split neighbours made. A vertex
+/// point is not: its ring is summed in the order of the fan it is made from, which starts
+/// next to the triangle being split, so leaves sharing a corner may make it to different
+/// last bits (the bunny at 640×360, paper criterion: 519 184 of the 1 264 060 vertex points
+/// made again where the corner's finer vertex existed). The level vertex keeps the first
+/// split's; each split's edge-point limits read its own. Either way the order is fixed by
+/// the splits' order, so the hierarchy is the same for any number of threads.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct NextLevel {
     /// The vertex points of corners 0, 1, 2.
