@@ -256,6 +256,15 @@ pub struct Hierarchy {
     deepest: u8,
 }
 
+/// `f` of each of a triangle's three (corners, edges): `[T; 3]::map` and
+/// `std::array::from_fn` without their generic machinery, which did not inline where the
+/// refinement calls them per leaf (the predicate's angle test over the bunny's fresh leaves
+/// at 1080p, paper criterion, one thread: 0.59–0.61 s with `map`, 0.34–0.35 s so).
+#[inline]
+pub(crate) fn map3<T: Copy, U>(a: [T; 3], mut f: impl FnMut(T) -> U) -> [U; 3] {
+    [f(a[0]), f(a[1]), f(a[2])]
+}
+
 /// The edge (or corner) after `j`, counter-clockwise.
 #[inline]
 pub(crate) fn next3(j: usize) -> usize {

@@ -16,7 +16,7 @@ use rustc_hash::FxHashMap;
 
 use crate::bounds::{BoundingVolume, patch_volume};
 use crate::fan::Patch;
-use crate::hierarchy::{Hierarchy, NONE, Tri};
+use crate::hierarchy::{Hierarchy, NONE, Tri, map3};
 use crate::image_error::{
     Criterion, ErrorCriterion, NormalCone, geometric_bound, midpoint_normal_error,
     shading_sensitivity,
@@ -28,7 +28,7 @@ use crate::view::{RaySet, View};
 /// (limit positions). [`exceeds_angle`] is the same test against `ε_d` without the inverse
 /// trigonometry.
 pub fn angular_size(h: &Hierarchy, tri: &Tri, eye: DVec3) -> f64 {
-    widest_angle(tri.v.map(|lv| h.identity(lv).limit - eye))
+    widest_angle(map3(tri.v, |lv| h.identity(lv).limit - eye))
 }
 
 /// The largest angle between two of the directions `d` (0 between a zero vector and any
@@ -47,7 +47,7 @@ fn widest_angle(d: [DVec3; 3]) -> f64 {
 /// Whether `ε(t) > ε_d`, given `cos ε_d`: some pair of corner directions is further apart.
 /// A corner at the eye has no direction and counts as apart from every other.
 pub fn exceeds_angle(h: &Hierarchy, tri: &Tri, eye: DVec3, cos_eps: f64) -> bool {
-    apart(tri.v.map(|lv| h.identity(lv).limit - eye), cos_eps)
+    apart(map3(tri.v, |lv| h.identity(lv).limit - eye), cos_eps)
 }
 
 /// Whether some two of the directions `d` are more than `acos(cos_eps)` apart, a zero
@@ -62,7 +62,7 @@ fn apart(d: [DVec3; 3], cos_eps: f64) -> bool {
     // 1080p (paper criterion, one thread, four alternating runs) took 2.75–3.03 s instead of
     // 3.22–3.40 s.
     let cos2 = cos_eps * cos_eps;
-    let len2 = d.map(DVec3::length_squared);
+    let len2 = map3(d, DVec3::length_squared);
     let pair = |i: usize, j: usize| {
         let (dot, lens) = (d[i].dot(d[j]), len2[i] * len2[j]);
         dot < 0.0 || lens == 0.0 || dot * dot < cos2 * lens
