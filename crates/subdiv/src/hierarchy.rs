@@ -259,7 +259,8 @@ pub struct Hierarchy {
 /// `f` of each of a triangle's three (corners, edges): `[T; 3]::map` and
 /// `std::array::from_fn` without their generic machinery, which did not inline where the
 /// refinement calls them per leaf (the predicate's angle test over the bunny's fresh leaves
-/// at 1080p, paper criterion, one thread: 0.59–0.61 s with `map`, 0.34–0.35 s so).
+/// at 1080p, paper criterion, one thread, five alternating pairs: medians 0.50 s with `map`,
+/// 0.37 s so).
 #[inline]
 pub(crate) fn map3<T: Copy, U>(a: [T; 3], mut f: impl FnMut(T) -> U) -> [U; 3] {
     [f(a[0]), f(a[1]), f(a[2])]
