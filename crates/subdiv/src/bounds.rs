@@ -34,7 +34,7 @@
 use glam::DVec3;
 
 use crate::fan::{Patch, PatchEdge};
-use crate::hierarchy::{Hierarchy, Tri};
+use crate::hierarchy::{Hierarchy, Tri, map3};
 use crate::scheme::Scheme;
 use crate::stencil;
 
@@ -42,7 +42,7 @@ use crate::stencil;
 /// level), by the rule of its scheme (module docs). `None` when the butterfly's rule needs a
 /// fan that does not exist at this level (the caller then takes an ancestor's volume).
 pub fn patch_volume(h: &Hierarchy, tri: &Tri, patch: &mut Patch) -> Option<BoundingVolume> {
-    let corners = tri.v.map(|lv| h.pos(lv));
+    let corners = map3(tri.v, |lv| h.pos(lv));
     match h.scheme {
         Scheme::Loop => {
             // The corners and the rings, read once for the box and the slab.

@@ -17,7 +17,7 @@ use glam::DVec3;
 
 use crate::bounds::ring_detail;
 use crate::fan::{Fan, FanEdge, FanVertex, Patch};
-use crate::hierarchy::{Hierarchy, NONE, Tri};
+use crate::hierarchy::{Hierarchy, NONE, Tri, map3};
 use crate::limit::NextLevel;
 use crate::neighbourhood::{EdgeValues, RingValues};
 use crate::scheme::Scheme;
@@ -107,7 +107,7 @@ pub enum Criterion {
 /// The flat triangle of leaf `tri` as tessellated: its limit corners, with the unit normal
 /// of their plane (`None` for a degenerate one).
 fn flat(h: &Hierarchy, tri: &Tri) -> ([DVec3; 3], Option<DVec3>) {
-    let p = tri.v.map(|lv| h.identity(lv).limit);
+    let p = map3(tri.v, |lv| h.identity(lv).limit);
     (p, (p[1] - p[0]).cross(p[2] - p[0]).try_normalize())
 }
 
@@ -354,7 +354,7 @@ pub(crate) fn midpoint_normal_error(
     }
     let (p, n) = flat(h, tri);
     let nf = n?;
-    let normals = tri.v.map(|lv| h.identity(lv).normal);
+    let normals = map3(tri.v, |lv| h.identity(lv).normal);
     let area2 = (p[1] - p[0]).cross(p[2] - p[0]).dot(nf);
     if area2 <= 0.0 {
         return None;
@@ -433,7 +433,7 @@ impl NormalCone {
                 3
             }
             Scheme::Butterfly => {
-                let c = at.v.map(|lv| h.pos(lv));
+                let c = map3(at.v, |lv| h.pos(lv));
                 let [ab, bc, ca] = patch.butterfly_edge_points(h, at);
                 let subs = [[c[0], ab, ca], [ab, c[1], bc], [ca, bc, c[2]], [ab, bc, ca]];
                 for (n, [a, b, d]) in normals.iter_mut().zip(subs) {

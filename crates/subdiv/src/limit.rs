@@ -8,7 +8,7 @@ use subtrace_mesh::HalfEdgeMesh;
 
 use crate::attribute::Attribute;
 use crate::fan::{Fan, FanEdge, FanVertex};
-use crate::hierarchy::{Hierarchy, Sides, Tri};
+use crate::hierarchy::{Hierarchy, Sides, Tri, map3};
 use crate::level::Level;
 use crate::neighbourhood::RingValues;
 use crate::scheme::{Scheme, VertexNeighbourhood};
@@ -99,7 +99,7 @@ impl NextLevel {
             let (fa, b) = (&fans[j], tri.v[(j + 1) % 3]);
             fa.position_of(b).expect("b in a's ring")
         };
-        out.edges = std::array::from_fn(|j| {
+        out.edges = map3([0, 1, 2], |j| {
             made[j].unwrap_or_else(|| {
                 stencil::loop_edge_point(&FanEdge {
                     h,

@@ -9,7 +9,7 @@ use rayon::prelude::*;
 use rustc_hash::FxHashMap;
 
 use crate::fan::{FanVertex, Patch, PatchEdge};
-use crate::hierarchy::{Hierarchy, LevelVertex, NONE, Sides, Tri, Vertex};
+use crate::hierarchy::{Hierarchy, LevelVertex, NONE, Sides, Tri, Vertex, map3};
 use crate::limit::NextLevel;
 use crate::scheme::Scheme;
 use crate::stencil;
@@ -83,13 +83,13 @@ impl Growth {
                 if !tri.is_leaf() || !s.patch.gather(h, u) {
                     return None;
                 }
-                let need = std::array::from_fn(|j| match tri.neighbour(j) {
+                let need = map3([0, 1, 2], |j| match tri.neighbour(j) {
                     None => true,
                     Some((n, _)) => {
                         h.tris[n as usize].is_leaf() && order.get(&n).is_none_or(|&p| p > i)
                     }
                 });
-                let made = std::array::from_fn(|j| h.shared_midpoint(u, j).map(|m| h.pos(m)));
+                let made = map3([0, 1, 2], |j| h.shared_midpoint(u, j).map(|m| h.pos(m)));
                 Some(s.points(h, tri, need, made))
             })
             .collect_into_vec(out);
@@ -132,12 +132,12 @@ impl Splitter {
         debug_assert!(
             self.patch.fans[0].center == tri.v[0] && self.patch.fans[2].center == tri.v[2]
         );
-        let shared: [Option<u32>; 3] = std::array::from_fn(|j| h.shared_midpoint(t, j));
+        let shared: [Option<u32>; 3] = map3([0, 1, 2], |j| h.shared_midpoint(t, j));
         let points = self.points(
             h,
             &tri,
-            shared.map(|m| m.is_none()),
-            shared.map(|m| m.map(|m| h.pos(m))),
+            map3(shared, |m| m.is_none()),
+            map3(shared, |m| m.map(|m| h.pos(m))),
         );
         self.split_with(h, t, &points);
     }
@@ -181,13 +181,13 @@ impl Splitter {
     pub(crate) fn split_with(&mut self, h: &mut Hierarchy, t: u32, points: &NextLevel) {
         let tri = h.tris[t as usize];
         debug_assert!(tri.is_leaf());
-        let shared: [Option<u32>; 3] = std::array::from_fn(|j| h.shared_midpoint(t, j));
+        let shared: [Option<u32>; 3] = map3([0, 1, 2], |j| h.shared_midpoint(t, j));
         debug_assert!(
             (0..3).all(|j| shared[j].is_some() || points.limits[j].is_some()),
             "points made ahead lack the limit of a new edge point"
         );
-        let up = std::array::from_fn(|i| Self::corner(h, &tri, i, points));
-        let mid = std::array::from_fn(|j| match shared[j] {
+        let up = map3([0, 1, 2], |i| Self::corner(h, &tri, i, points));
+        let mid = map3([0, 1, 2], |j| match shared[j] {
             Some(m) => m,
             None => Self::edge(h, t, &tri, j, points),
         });

@@ -13,7 +13,7 @@
 
 use rayon::prelude::*;
 
-use crate::hierarchy::{LevelVertex, NONE, Tri, Vertex, next3};
+use crate::hierarchy::{LevelVertex, NONE, Tri, Vertex, map3, next3};
 use crate::limit::NextLevel;
 use crate::split::{Growth, Splitter};
 
@@ -128,7 +128,7 @@ impl Growth {
             debug_assert!(tri.is_leaf(), "a run splits leaves");
             let plan = i as u32;
             let children = first + 4 * plan;
-            let up = std::array::from_fn(|c| {
+            let up = map3([0, 1, 2], |c: usize| {
                 let lv = tri.v[c] as usize;
                 assert!(
                     lv < lv0 as usize,

@@ -12,7 +12,7 @@ use std::sync::atomic::{AtomicU32, Ordering};
 use rayon::prelude::*;
 use rustc_hash::FxHashMap;
 
-use crate::hierarchy::{Hierarchy, NONE, Tri};
+use crate::hierarchy::{Hierarchy, NONE, Tri, map3};
 use crate::limit::gouraud_normals_of;
 use crate::scheme::Scheme;
 
@@ -315,8 +315,8 @@ fn triangulate(h: &Hierarchy, first: usize, tris: &[Tri], keep_leaves: bool) -> 
         }
         let t = (first + i) as u32;
         let vertex = |lv: u32| h.level_vertices[lv as usize].vertex;
-        let c = tri.v.map(vertex);
-        let m: [Option<u32>; 3] = [0, 1, 2].map(|j| h.shared_midpoint(t, j).map(vertex));
+        let c = map3(tri.v, vertex);
+        let m: [Option<u32>; 3] = map3([0, 1, 2], |j| h.shared_midpoint(t, j).map(vertex));
         out.named.extend(c);
         out.named.extend(m.iter().flatten());
         let p = |v: u32| h.vertices[v as usize].limit;
