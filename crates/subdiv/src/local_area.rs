@@ -6,7 +6,7 @@
 
 use rayon::prelude::*;
 
-use crate::fan::{Fan, Patch};
+use crate::fan::Fan;
 use crate::hierarchy::Hierarchy;
 use crate::split::Growth;
 
@@ -60,6 +60,15 @@ pub(crate) fn missing_for(h: &Hierarchy, t: u32, out: &mut Vec<u32>, fan: &mut F
     out.dedup();
 }
 
+/// The triangles of a leaf's three corner fans, as [`Hierarchy::walk_fan`] lists them: all
+/// the marking of `Q` needs (no ring, no crease bits, which [`Fan::gather`] makes too).
+type Walks = [Vec<(u32, u8)>; 3];
+
+/// Walks the three corner fans of `t` into `walks`; `false` if one is incomplete.
+fn walk_fans(h: &Hierarchy, t: u32, walks: &mut Walks) -> bool {
+    (0..3).all(|c| h.walk_fan(t, c, &mut walks[c]).is_some())
+}
+
 /// The triangles of a leaf's three corner fans at its level, in fan order (with repeats:
 /// neighbours of two corners are listed by both), for gathering its local area `D(t)`.
 #[derive(Clone, Copy, Debug)]
@@ -72,16 +81,19 @@ impl Area {
     /// The most triangles an area holds (three fans of valence 10).
     const MAX: usize = 30;
 
-    /// The triangles of `fans`, or `None` if they hold more than [`Area::MAX`].
-    fn of(fans: &[Fan; 3]) -> Option<Self> {
+    /// The triangles of the three fans walked into `walks`, or `None` if they hold more than
+    /// [`Area::MAX`].
+    fn of(walks: &Walks) -> Option<Self> {
         let mut area = Area {
             len: 0,
             tris: [0; Area::MAX],
         };
         let mut slots = area.tris.iter_mut();
-        for &(u, _) in fans.iter().flat_map(|f| &f.tris) {
-            *slots.next()? = u;
-            area.len += 1;
+        for walk in walks {
+            for &(u, _) in walk {
+                *slots.next()? = u;
+                area.len += 1;
+            }
         }
         Some(area)
     }
@@ -147,6 +159,7 @@ impl Growth {
         };
         let chunk_of = |n: usize| if ahead > 0 { ahead } else { n.max(1) };
         let mut areas = Vec::new();
+        let mut walks = Walks::default();
         for chunk in selected.chunks(chunk_of(selected.len())) {
             if ahead > 0 {
                 self.prepare_areas(chunk, &mut areas);
@@ -155,7 +168,10 @@ impl Growth {
                 // Make D(t) exist, then gather its leaves from t's fans (the fans' triangles
                 // as listed ahead if they were complete then, as they are now otherwise).
                 let listed = areas.get(k).and_then(Option::as_ref);
-                if listed.is_none() && self.ensure_fans(t, &mut counts.closure) {
+                // Not listed ahead: the fans walked now if they are complete (the triangles
+                // are all the marking reads), else the closure first and the fans it leaves.
+                let walked = listed.is_none() && walk_fans(&self.hierarchy, t, &mut walks);
+                if listed.is_none() && !walked && self.ensure_fans(t, &mut counts.closure) {
                     self.unmark(&q);
                     return (counts, true);
                 }
@@ -175,6 +191,11 @@ impl Growth {
                 };
                 match listed {
                     Some(area) => area.tris().iter().for_each(|&u| add(u)),
+                    None if walked => {
+                        for walk in &walks {
+                            walk.iter().for_each(|&(u, _)| add(u));
+                        }
+                    }
                     None => {
                         for fan in &self.splitter.patch.fans {
                             fan.tris.iter().for_each(|&(u, _)| add(u));
@@ -243,11 +264,11 @@ impl Growth {
         let h = &self.hierarchy;
         chunk
             .par_iter()
-            .map_init(Patch::default, |patch, &t| {
-                if !patch.gather(h, t) {
+            .map_init(Walks::default, |walks, &t| {
+                if !walk_fans(h, t, walks) {
                     return None;
                 }
-                Area::of(&patch.fans)
+                Area::of(walks)
             })
             .collect_into_vec(out);
     }
@@ -400,5 +421,56 @@ mod tests {
         }
         assert!(closures > 100, "{closures} closure splits in all");
         assert!(sided > 100, "{sided} vertices with sides in all");
+    }
+
+    #[test]
+    fn every_triangle_sharing_a_vertex_with_a_selected_leaf_is_split() {
+        // D(t), found by brute force: after Q's splits, every triangle of a selected leaf's
+        // level with a corner (vertex identity) in common with it is split. Listed as the
+        // marking walks the fans (one leaf at a time) and ahead (chunks of three, two
+        // threads), on a hierarchy of mixed levels whose fans are often incomplete (the
+        // closure comes first).
+        let soup = fx::perturbed(fx::torus(10, 7), 3, 0.1);
+        for chunk in [0, 3] {
+            for seed in 1..4u64 {
+                let mut r = crate::adaptive::randomly_split_refiner(&soup, 150, seed);
+                let h = r.hierarchy();
+                let mut rng = fx::Rng::new(seed + 10);
+                let selected: Vec<u32> = h
+                    .leaves()
+                    .map(|(t, _)| t)
+                    .filter(|_| rng.next_u64().is_multiple_of(7))
+                    .collect();
+                assert!(selected.len() > 20);
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(if chunk > 0 { 2 } else { 1 })
+                    .build()
+                    .unwrap();
+                r.growth.prepare_chunk = chunk;
+                let (counts, stopped) =
+                    pool.install(|| r.growth.split_local_areas(&selected, true));
+                assert!(!stopped);
+                let h = r.hierarchy();
+                h.validate().unwrap();
+                let corners = |t: u32| {
+                    h.tris[t as usize]
+                        .v
+                        .map(|lv| h.level_vertices[lv as usize].vertex)
+                };
+                for &t in &selected {
+                    let (level, mine) = (h.tris[t as usize].level, corners(t));
+                    for (u, tri) in h.tris.iter().enumerate() {
+                        if tri.level == level && corners(u as u32).iter().any(|c| mine.contains(c))
+                        {
+                            assert!(
+                                !tri.is_leaf(),
+                                "chunks of {chunk}, seed {seed}: {u} shares a corner with selected {t} and is not split"
+                            );
+                        }
+                    }
+                }
+                assert!(counts.split > selected.len(), "local areas add leaves");
+            }
+        }
     }
 }
