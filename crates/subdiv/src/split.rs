@@ -83,14 +83,16 @@ impl Growth {
                 if !tri.is_leaf() || !s.patch.gather(h, u) {
                     return None;
                 }
-                let need = map3([0, 1, 2], |j| match tri.neighbour(j) {
-                    None => true,
-                    Some((n, _)) => {
-                        h.tris[n as usize].is_leaf() && order.get(&n).is_none_or(|&p| p > i)
-                    }
+                // An edge point is made here unless a neighbour split before (`shared`) or
+                // earlier in the chunk makes it.
+                let shared = map3([0, 1, 2], |j| h.shared_midpoint(u, j));
+                let need = map3([0, 1, 2], |j| {
+                    shared[j].is_none()
+                        && tri
+                            .neighbour(j)
+                            .is_none_or(|(n, _)| order.get(&n).is_none_or(|&p| p > i))
                 });
-                let made = map3([0, 1, 2], |j| h.shared_midpoint(u, j).map(|m| h.pos(m)));
-                Some(s.points(h, tri, need, made))
+                Some(s.points(h, tri, need, map3(shared, |m| m.map(|m| h.pos(m)))))
             })
             .collect_into_vec(out);
     }
@@ -139,7 +141,7 @@ impl Splitter {
             map3(shared, |m| m.is_none()),
             map3(shared, |m| m.map(|m| h.pos(m))),
         );
-        self.split_with(h, t, &points);
+        self.split_with(h, t, shared, &points);
     }
 
     /// The level-`k + 1` points of leaf `tri`'s split, from its fans in `self.patch` alone
@@ -177,11 +179,22 @@ impl Splitter {
 
     /// The 1-to-4 split of leaf `t` with its level-`k + 1` points `points` (made by
     /// [`Splitter::points`], perhaps before other splits), which must have the limits of
-    /// every edge point it makes: those of the edges whose neighbour is not split.
-    pub(crate) fn split_with(&mut self, h: &mut Hierarchy, t: u32, points: &NextLevel) {
+    /// every edge point it makes: those of the edges whose neighbour is not split. `shared`
+    /// holds each edge's midpoint where the neighbour is split
+    /// ([`Hierarchy::shared_midpoint`], as the caller read it).
+    pub(crate) fn split_with(
+        &mut self,
+        h: &mut Hierarchy,
+        t: u32,
+        shared: [Option<u32>; 3],
+        points: &NextLevel,
+    ) {
         let tri = h.tris[t as usize];
         debug_assert!(tri.is_leaf());
-        let shared: [Option<u32>; 3] = map3([0, 1, 2], |j| h.shared_midpoint(t, j));
+        debug_assert!(
+            (0..3).all(|j| shared[j] == h.shared_midpoint(t, j)),
+            "the midpoints split neighbours made"
+        );
         debug_assert!(
             (0..3).all(|j| shared[j].is_some() || points.limits[j].is_some()),
             "points made ahead lack the limit of a new edge point"

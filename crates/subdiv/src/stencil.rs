@@ -14,32 +14,29 @@ use crate::scheme::butterfly_scheme::{self, ButterflyEdge, ButterflyMask, End};
 use crate::scheme::loop_scheme::{self, TangentMasks};
 use crate::scheme::{Scheme, VertexKind, VertexNeighbourhood};
 
+/// `f(n)` from `table`, made once for valences below 64 (each value takes a cosine).
+fn tabulated(table: &'static OnceLock<[f64; 64]>, f: fn(usize) -> f64, n: usize) -> f64 {
+    let t = table.get_or_init(|| std::array::from_fn(|n| if n == 0 { 0.0 } else { f(n) }));
+    t.get(n).copied().unwrap_or_else(|| f(n))
+}
+
 /// Loop's `beta(n)`, tabulated for the valences meshes have.
 fn beta(n: usize) -> f64 {
     static TABLE: OnceLock<[f64; 64]> = OnceLock::new();
-    let t = TABLE
-        .get_or_init(|| std::array::from_fn(|n| if n == 0 { 0.0 } else { loop_scheme::beta(n) }));
-    t.get(n).copied().unwrap_or_else(|| loop_scheme::beta(n))
+    tabulated(&TABLE, loop_scheme::beta, n)
 }
 
-/// Loop's limit weight `chi(n)`, tabulated as [`beta`] is (each limit evaluated would
-/// otherwise take a cosine).
+/// Loop's limit weight `chi(n)`, tabulated as [`beta`] is.
 fn chi(n: usize) -> f64 {
     static TABLE: OnceLock<[f64; 64]> = OnceLock::new();
-    let t = TABLE
-        .get_or_init(|| std::array::from_fn(|n| if n == 0 { 0.0 } else { loop_scheme::chi(n) }));
-    t.get(n).copied().unwrap_or_else(|| loop_scheme::chi(n))
+    tabulated(&TABLE, loop_scheme::chi, n)
 }
 
-/// [`loop_scheme::limit_position`] of `nb`, its smooth weights from the table.
+/// [`loop_scheme::limit_position`] of `nb`, its smooth weight from the table.
 fn limit_position_of(nb: &VertexNeighbourhood) -> crate::scheme::VertexMask {
     match nb.kind {
         VertexKind::Smooth if nb.valence > 0 => {
-            let chi = chi(nb.valence);
-            crate::scheme::VertexMask {
-                center: 1.0 - nb.valence as f64 * chi,
-                ring: crate::scheme::RingWeights::Uniform(chi),
-            }
+            loop_scheme::smooth_limit_position(nb.valence, chi(nb.valence))
         }
         _ => loop_scheme::limit_position(nb),
     }

@@ -83,14 +83,7 @@ pub fn vertex_point(nb: &VertexNeighbourhood) -> VertexMask {
 /// The limit position of a vertex.
 pub fn limit_position(nb: &VertexNeighbourhood) -> VertexMask {
     match nb.kind {
-        VertexKind::Smooth => {
-            let n = nb.valence as f64;
-            let chi = 1.0 / (3.0 / (8.0 * beta(nb.valence)) + n);
-            VertexMask {
-                center: 1.0 - n * chi,
-                ring: RingWeights::Uniform(chi),
-            }
-        }
+        VertexKind::Smooth => smooth_limit_position(nb.valence, chi(nb.valence)),
         VertexKind::Crease { a, b } => VertexMask {
             center: 4.0 / 6.0,
             ring: RingWeights::Two {
@@ -103,6 +96,15 @@ pub fn limit_position(nb: &VertexNeighbourhood) -> VertexMask {
             center: 1.0,
             ring: RingWeights::None,
         },
+    }
+}
+
+/// The limit position of a smooth vertex of valence `valence` whose limit weight is
+/// `chi` ([`chi`]`(valence)`, passed in so that a caller may tabulate it).
+pub fn smooth_limit_position(valence: usize, chi: f64) -> VertexMask {
+    VertexMask {
+        center: 1.0 - valence as f64 * chi,
+        ring: RingWeights::Uniform(chi),
     }
 }
 
