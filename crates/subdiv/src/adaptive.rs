@@ -337,6 +337,17 @@ pub(crate) fn randomly_split_refiner(
     splits: usize,
     seed: u64,
 ) -> AdaptiveRefiner {
+    randomly_split_refiner_with(soup, |_| Creases::none(), splits, seed)
+}
+
+/// [`randomly_split_refiner`] with the creases `creases` tags on the soup's mesh.
+#[cfg(test)]
+pub(crate) fn randomly_split_refiner_with(
+    soup: &subtrace_fixtures::Soup,
+    creases: impl Fn(&HalfEdgeMesh) -> Creases,
+    splits: usize,
+    seed: u64,
+) -> AdaptiveRefiner {
     let (mesh, _) = HalfEdgeMesh::build(
         &soup.positions,
         &soup.triangles,
@@ -346,7 +357,7 @@ pub(crate) fn randomly_split_refiner(
     let mut r = AdaptiveRefiner::new(
         &mesh,
         Scheme::Loop,
-        &Creases::none(),
+        &creases(&mesh),
         AdaptiveOptions::default(),
     );
     let mut rng = subtrace_fixtures::Rng::new(seed);

@@ -222,6 +222,34 @@ impl VertexNeighbours<DVec3> for FanVertex<'_> {
     fn ring(&self) -> impl Iterator<Item = DVec3> {
         self.fan.ring.iter().map(|&lv| self.h.pos(lv))
     }
+    fn ring_fixed(&self) -> impl Iterator<Item = DVec3> {
+        let ring = &self.fan.ring;
+        let (n, start) = (ring.len(), fixed_start(ring));
+        (start..start + n).map(move |k| self.h.pos(ring[if k < n { k } else { k - n }]))
+    }
+}
+
+/// Where a closed ring's fixed order starts: at its smallest rotation, read as a sequence of
+/// level-vertex ids (the position of the smallest id, unless that id appears more than
+/// once). A fan walked from any of its triangles lists a rotation of the same cycle, so
+/// every walk starts this order at the same vertex. A boundary fan's ring is not a cycle
+/// but always starts at the same end; it is rotated all the same, which keeps its order
+/// fixed too.
+pub(crate) fn fixed_start(ring: &[u32]) -> usize {
+    let n = ring.len();
+    let mut best = 0;
+    for s in 1..n {
+        if ring[s] < ring[best]
+            || (ring[s] == ring[best]
+                && (1..n)
+                    .map(|k| (ring[(s + k) % n], ring[(best + k) % n]))
+                    .find(|(a, b)| a != b)
+                    .is_some_and(|(a, b)| a < b))
+        {
+            best = s;
+        }
+    }
+    best
 }
 
 /// The edge from a fan's centre to its ring neighbour `j`, as Loop's edge rule reads it
@@ -366,5 +394,95 @@ impl EdgeRings<DVec3> for PatchEdge<'_> {
                 .other_crease_neighbour(&self.fan_b().ring, a)
                 .map(|lv| self.h.pos(lv)),
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::collections::HashMap;
+
+    use subtrace_fixtures as fx;
+
+    use super::*;
+    use crate::Creases;
+    use crate::adaptive::randomly_split_refiner_with;
+    use crate::scheme::{Scheme, VertexKind};
+    use crate::stencil;
+
+    #[test]
+    fn a_vertex_point_is_the_same_to_the_bit_from_every_fan_of_its_vertex() {
+        // Every complete fan of every corner of hierarchies of mixed levels (smooth, open,
+        // and with tagged creases), walked from each triangle around it: one vertex point.
+        let soups: [(fx::Soup, f64); 3] = [
+            (fx::perturbed(fx::icosphere(1), 7, 0.1), 180.0),
+            (fx::perturbed(fx::grid(5, 4), 2, 0.1), 180.0),
+            (fx::perturbed(fx::cube(), 3, 0.02), 40.0),
+        ];
+        let mut fan = Fan::default();
+        let mut scratch = Vec::new();
+        let (mut walks, mut starts_differ) = (0usize, 0usize);
+        let mut kinds = [0usize; 3];
+        for (i, (soup, angle)) in soups.iter().enumerate() {
+            for seed in 0..3 {
+                let creases = |m: &_| Creases::by_dihedral_angle(m, *angle);
+                let r = randomly_split_refiner_with(soup, creases, 60, seed + 10 * i as u64);
+                let h = r.hierarchy();
+                let mut first: HashMap<u32, (DVec3, u32)> = HashMap::new();
+                for t in 0..h.num_tris() as u32 {
+                    for c in 0..3 {
+                        if !fan.gather(h, t, c) {
+                            continue;
+                        }
+                        let p = stencil::vertex_point(
+                            Scheme::Loop,
+                            &FanVertex { h, fan: &fan },
+                            &mut scratch,
+                        );
+                        let lead = fan.ring[0];
+                        let (want, lead0) = *first.entry(fan.center).or_insert((p, lead));
+                        assert_eq!(
+                            p.to_array().map(f64::to_bits),
+                            want.to_array().map(f64::to_bits),
+                            "level vertex {} from triangle {t}",
+                            fan.center
+                        );
+                        walks += 1;
+                        starts_differ += usize::from(lead != lead0);
+                        let d = fan.neighbourhood(h.sharp_boundary_corners);
+                        kinds[match (d.boundary, d.kind) {
+                            (true, _) => 1,
+                            (false, VertexKind::Crease { .. }) => 2,
+                            _ => 0,
+                        }] += 1;
+                    }
+                }
+            }
+        }
+        assert!(
+            starts_differ > 1000,
+            "{starts_differ} of {walks} walks start elsewhere"
+        );
+        assert!(
+            kinds.iter().all(|&k| k > 100),
+            "smooth, boundary, interior crease: {kinds:?}"
+        );
+    }
+
+    #[test]
+    fn the_fixed_start_is_the_smallest_rotation() {
+        assert_eq!(fixed_start(&[5, 3, 9, 4]), 1);
+        assert_eq!(fixed_start(&[2, 7, 2, 5]), 2);
+        assert_eq!(fixed_start(&[7, 7, 7]), 0);
+        assert_eq!(fixed_start(&[4]), 0);
+        assert_eq!(fixed_start(&[]), 0);
+        // Every rotation of a ring, duplicates and all, starts at the same vertex.
+        let ring = [9u32, 3, 8, 3, 1, 3, 8, 3, 1, 6];
+        let n = ring.len();
+        let want: Vec<u32> = (0..n).map(|k| ring[(fixed_start(&ring) + k) % n]).collect();
+        for s in 0..n {
+            let rot: Vec<u32> = (0..n).map(|k| ring[(s + k) % n]).collect();
+            let got: Vec<u32> = (0..n).map(|k| rot[(fixed_start(&rot) + k) % n]).collect();
+            assert_eq!(got, want, "rotation {s}");
+        }
     }
 }

@@ -55,13 +55,14 @@ pub fn vertex_sides(h: &Hierarchy, fan: &Fan, scratch: &mut Vec<DVec3>) -> Optio
 ///
 /// An edge point is the same value, bit for bit, whichever of its two triangles makes it
 /// ([`crate::stencil::loop_edge_point`]: its sums `a + b` and `c + d` do not depend on the
-/// order of their terms), so a split reads the ones its split neighbours made. A vertex
-/// point is not: its ring is summed in the order of the fan it is made from, which starts
-/// next to the triangle being split, so leaves sharing a corner may make it to different
-/// last bits (the bunny at 640×360, paper criterion: 519 184 of the 1 264 060 vertex points
-/// made again where the corner's finer vertex existed). The level vertex keeps the first
-/// split's; each split's edge-point limits read its own. Either way the order is fixed by
-/// the splits' order, so the hierarchy is the same for any number of threads.
+/// order of their terms), and so is a vertex point, whichever fan of its vertex it is made
+/// from (the smooth rule sums the ring in its fixed order,
+/// [`crate::neighbourhood::VertexNeighbours::ring_fixed`]; the crease and corner rules have
+/// at most two terms). So a split reads the points its split neighbours made: the edge
+/// points of their shared edges and the vertex points of corners whose finer vertex exists,
+/// and makes only the others. Which split makes a point does not change its value; a new
+/// edge point's limit is made by the split that makes the point, and the splits' order is
+/// fixed, so the hierarchy is the same for any number of threads.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct NextLevel {
     /// The vertex points of corners 0, 1, 2.
@@ -93,7 +94,12 @@ impl NextLevel {
     ) -> Self {
         let mut out = NextLevel::default();
         for (i, fan) in fans.iter().enumerate() {
-            out.corners[i] = stencil::vertex_point(Scheme::Loop, &FanVertex { h, fan }, scratch);
+            // A corner whose finer vertex a neighbour's split made has its vertex point: the
+            // one this fan would make, to the bit (the ring is summed in its fixed order).
+            out.corners[i] = match h.up(tri.v[i]) {
+                Some(up) => h.pos(up),
+                None => stencil::vertex_point(Scheme::Loop, &FanVertex { h, fan }, scratch),
+            };
         }
         let ring_pos = |j: usize| {
             let (fa, b) = (&fans[j], tri.v[(j + 1) % 3]);

@@ -28,6 +28,14 @@ pub trait VertexNeighbours<A: Attribute> {
     /// The ring's values counter-clockwise with the face winding; on the boundary from one
     /// boundary neighbour (position 0) to the other (position `valence − 1`).
     fn ring(&self) -> impl Iterator<Item = A>;
+    /// The ring's values in an order fixed by the vertex alone, not by where the walk that
+    /// listed it started: the smooth vertex point sums its ring in this order, so that it
+    /// comes out the same to the bit from every walk (the hierarchy reads a vertex point
+    /// made by one split in the place of another's). The ring order unless the topology
+    /// says otherwise.
+    fn ring_fixed(&self) -> impl Iterator<Item = A> {
+        self.ring()
+    }
 }
 
 /// An edge `(a, b)` and its two faces, as Loop's edge mask reads them: `c` is the third

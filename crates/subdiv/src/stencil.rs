@@ -70,8 +70,9 @@ pub fn vertex_point<A: Attribute>(
         Scheme::Butterfly => centre,
         Scheme::Loop => {
             if n.is_smooth_interior() {
-                // (1 − nβ) v + β Σ v_j, without gathering the ring.
-                let (sum, count) = n.ring().fold((A::zero(), 0usize), |(s, k), r| {
+                // (1 − nβ) v + β Σ v_j, without gathering the ring; the sum in the ring's
+                // fixed order, the same from every walk.
+                let (sum, count) = n.ring_fixed().fold((A::zero(), 0usize), |(s, k), r| {
                     (s.add_scaled(r, 1.0), k + 1)
                 });
                 let b = beta(count);

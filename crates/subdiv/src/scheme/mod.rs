@@ -169,9 +169,15 @@ impl VertexMask {
         match &self.ring {
             RingWeights::None => acc,
             RingWeights::Uniform(w) => ring.iter().fold(acc, |acc, &r| acc.add_scaled(r, *w)),
-            RingWeights::Two { a, b, weight } => acc
-                .add_scaled(ring[*a], *weight)
-                .add_scaled(ring[*b], *weight),
+            // The two terms summed first: the same to the bit in either order, so whichever
+            // of the two comes first in the ring (the hierarchy's fans of a crease vertex
+            // start where their walk started).
+            RingWeights::Two { a, b, weight } => acc.add_scaled(
+                A::zero()
+                    .add_scaled(ring[*a], *weight)
+                    .add_scaled(ring[*b], *weight),
+                1.0,
+            ),
             RingWeights::Dense(w) => ring
                 .iter()
                 .zip(w)
