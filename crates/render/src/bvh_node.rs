@@ -83,32 +83,47 @@ impl WideNode {
     }
 
     /// Row `r` of [`WideNode::bounds`] for child `lane`.
+    #[cfg(test)]
     fn bound(&self, r: usize, lane: usize) -> f32 {
         self.bounds[r][lane / 4][lane % 4]
     }
 
     /// Fills the children's order for every octant, once all children are set.
     pub(crate) fn order_children(&mut self) {
-        // The centre (times two) of every child; empty lanes sort last.
-        let centre: [[f32; 3]; WIDTH] = std::array::from_fn(|lane| {
-            std::array::from_fn(|axis| self.bound(axis, lane) + self.bound(3 + axis, lane))
-        });
-        for octant in 0..8 {
-            let key = |lane: usize| {
-                if self.child[lane] == EMPTY {
-                    return f32::INFINITY;
-                }
-                let c = centre[lane];
-                let s = |axis: usize| if octant >> axis & 1 == 0 { 1.0 } else { -1.0 };
-                s(0) * c[0] + s(1) * c[1] + s(2) * c[2]
-            };
-            let mut lanes: [(f32, usize); WIDTH] = std::array::from_fn(|i| (key(i), i));
-            lanes.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-            self.order[octant] = lanes
-                .iter()
-                .enumerate()
-                .map(|(j, &(_, lane))| (lane as u32) << (3 * j))
-                .sum();
+        // Each child's key for every octant: its centre (times two) along the octant's
+        // diagonal, `±x ± y ± z` summed in that order (octant bit `a` set: axis `a`
+        // negated). Octant `7 − o` negates every term of octant `o`, so its key is the
+        // negation of `o`'s, to the bit. Empty lanes sort last.
+        let mut keys = [[0f32; WIDTH]; 8];
+        for half in 0..2 {
+            let c = |axis: usize| self.bounds[axis][half] + self.bounds[3 + axis][half];
+            let (x, y, z) = (c(0), c(1), c(2));
+            for octant in 0..4 {
+                let sx = if octant & 1 == 0 { x } else { -x };
+                let sy = if octant & 2 == 0 { y } else { -y };
+                let k = sx + sy + z;
+                keys[octant][4 * half..4 * half + 4].copy_from_slice(&k.to_array());
+                keys[7 - octant][4 * half..4 * half + 4].copy_from_slice(&(-k).to_array());
+            }
+        }
+        for (octant, keys) in keys.iter().enumerate() {
+            // By key, then lane: each pair packed into one integer in that order, sorted by
+            // a network of compare-exchanges (`sort_unstable_by` on the pairs took 0.54 s
+            // of the bunny's 12.9 M-triangle build at 1080p on one thread).
+            let mut lanes: [u64; WIDTH] = std::array::from_fn(|lane| {
+                let key = if self.child[lane] == EMPTY {
+                    f32::INFINITY
+                } else {
+                    keys[lane]
+                };
+                (u64::from(total_order_bits(key)) << 3) | lane as u64
+            });
+            sort8(&mut lanes);
+            let mut order = 0;
+            for (j, &packed) in lanes.iter().enumerate() {
+                order |= ((packed & 7) as u32) << (3 * j);
+            }
+            self.order[octant] = order;
         }
     }
 
@@ -192,6 +207,34 @@ impl RayBoxes {
     }
 }
 
+/// `x`'s bits mapped so that unsigned order is [`f32::total_cmp`]'s: negative values have
+/// every bit flipped, the others their sign bit set.
+fn total_order_bits(x: f32) -> u32 {
+    let b = x.to_bits();
+    if b >> 31 == 1 { !b } else { b | 1 << 31 }
+}
+
+/// Sorts eight values ascending with Batcher's odd-even merge network (19
+/// compare-exchanges in six layers, on locals the compiler keeps in registers: through the
+/// array, each layer waited on the stores of the one before).
+fn sort8(v: &mut [u64; WIDTH]) {
+    let [mut a, mut b, mut c, mut d, mut e, mut f, mut g, mut h] = *v;
+    macro_rules! exchange {
+        ($($x:ident $y:ident),*) => {$(
+            let (lo, hi) = ($x.min($y), $x.max($y));
+            $x = lo;
+            $y = hi;
+        )*};
+    }
+    exchange!(a b, c d, e f, g h);
+    exchange!(a c, b d, e g, f h);
+    exchange!(b c, f g);
+    exchange!(a e, b f, c g, d h);
+    exchange!(c e, d f);
+    exchange!(b c, d e, f g);
+    *v = [a, b, c, d, e, f, g, h];
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -208,6 +251,79 @@ mod tests {
                 5 => self.enter::<5>(r, t_min, t_max),
                 6 => self.enter::<6>(r, t_min, t_max),
                 _ => self.enter::<7>(r, t_min, t_max),
+            }
+        }
+    }
+
+    #[test]
+    fn the_network_sorts_every_sequence_of_zeros_and_ones() {
+        // The zero-one principle: a comparator network that sorts all 2^8 sequences of
+        // zeros and ones sorts every sequence.
+        for bits in 0u32..256 {
+            let mut v: [u64; WIDTH] = std::array::from_fn(|i| u64::from(bits >> i & 1));
+            sort8(&mut v);
+            assert!(v.windows(2).all(|w| w[0] <= w[1]), "{bits:08b}: {v:?}");
+        }
+    }
+
+    #[test]
+    fn total_order_bits_order_as_total_cmp() {
+        let xs = [
+            f32::NEG_INFINITY,
+            -3.5,
+            -1e-30,
+            -0.0,
+            0.0,
+            1e-30,
+            2.0,
+            f32::MAX,
+            f32::INFINITY,
+            f32::NAN,
+            -f32::NAN,
+        ];
+        for a in xs {
+            for b in xs {
+                assert_eq!(
+                    total_order_bits(a).cmp(&total_order_bits(b)),
+                    a.total_cmp(&b),
+                    "{a} {b}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn children_are_ordered_as_by_sorting_each_octant_by_centre_then_lane() {
+        // Random nodes, some lanes empty, centres often tied (on a coarse grid, and boxes
+        // repeated): the order of every octant as sorting the (key, lane) pairs gives it.
+        let mut rng = subtrace_fixtures::Rng::new(5);
+        for _ in 0..2000 {
+            let mut n = WideNode::default();
+            let used = 1 + (rng.next_u64() % WIDTH as u64) as usize;
+            for lane in 0..used {
+                if rng.next_u64().is_multiple_of(5) {
+                    continue;
+                }
+                let p = |rng: &mut subtrace_fixtures::Rng| (rng.next_u64() % 3) as f32 - 1.0;
+                let lo = Vec3::new(p(&mut rng), p(&mut rng), p(&mut rng));
+                n.set(lane, lane as u32, lo, lo + Vec3::splat(0.5));
+            }
+            n.order_children();
+            for octant in 0..8 {
+                let key = |lane: usize| {
+                    if n.child[lane] == EMPTY {
+                        return f32::INFINITY;
+                    }
+                    let (lo, hi) = n.lane_box(lane);
+                    let c = lo + hi;
+                    let s = |axis: usize| if octant >> axis & 1 == 0 { 1.0 } else { -1.0 };
+                    s(0) * c[0] + s(1) * c[1] + s(2) * c[2]
+                };
+                let mut want: Vec<(f32, usize)> = (0..WIDTH).map(|l| (key(l), l)).collect();
+                want.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+                let got: Vec<usize> = (0..WIDTH).map(|j| n.nth(octant, j)).collect();
+                let want: Vec<usize> = want.iter().map(|&(_, l)| l).collect();
+                assert_eq!(got, want, "octant {octant}");
             }
         }
     }
