@@ -57,12 +57,13 @@ pub fn vertex_sides(h: &Hierarchy, fan: &Fan, scratch: &mut Vec<DVec3>) -> Optio
 /// ([`crate::stencil::loop_edge_point`]: its sums `a + b` and `c + d` do not depend on the
 /// order of their terms), and so is a vertex point, whichever fan of its vertex it is made
 /// from (the smooth rule sums the ring in its fixed order,
-/// [`crate::neighbourhood::VertexNeighbours::ring_fixed`]; the crease and corner rules have
-/// at most two terms). So a split reads the points its split neighbours made: the edge
-/// points of their shared edges and the vertex points of corners whose finer vertex exists,
-/// and makes only the others. Which split makes a point does not change its value; a new
-/// edge point's limit is made by the split that makes the point, and the splits' order is
-/// fixed, so the hierarchy is the same for any number of threads.
+/// [`crate::neighbourhood::VertexNeighbours::ring_fixed`]; the crease rule adds its two
+/// ring terms before the centre, and the corner rule has none). So a split reads the points
+/// its split neighbours made: the edge points of their shared edges and the vertex points
+/// of corners whose finer vertex exists, and makes only the others. Which split makes a
+/// point does not change its value; a new edge point's limit is made by the split that
+/// makes the point, and the splits' order is fixed, so the hierarchy is the same for any
+/// number of threads.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct NextLevel {
     /// The vertex points of corners 0, 1, 2.
