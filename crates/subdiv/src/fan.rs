@@ -232,10 +232,9 @@ impl VertexNeighbours<DVec3> for FanVertex<'_> {
 /// Where a closed ring's fixed order starts: at its smallest rotation, read as a sequence of
 /// level-vertex ids (the position of the smallest id, unless that id appears more than
 /// once). A fan walked from any of its triangles lists a rotation of the same cycle, so
-/// every walk starts this order at the same vertex. A boundary fan's ring is not a cycle
-/// but always starts at the same end; it is rotated all the same, which keeps its order
-/// fixed too.
-pub(crate) fn fixed_start(ring: &[u32]) -> usize {
+/// every walk starts this order at the same vertex. (Only interior fans are asked: the
+/// smooth rule's; a boundary fan's ring always starts at the same end.)
+fn fixed_start(ring: &[u32]) -> usize {
     let n = ring.len();
     let mut best = 0;
     for s in 1..n {
