@@ -622,6 +622,14 @@ impl Hierarchy {
         }
     }
 
+    /// Whether the neighbour across edge `j` of `t` is split (a midpoint hangs there):
+    /// [`Hierarchy::shared_midpoint`] without reading it.
+    pub(crate) fn has_shared_midpoint(&self, t: u32, j: usize) -> bool {
+        self.tris[t as usize]
+            .neighbour(j)
+            .is_some_and(|(n, _)| !self.tris[n as usize].is_leaf())
+    }
+
     /// The midpoint level vertex of edge `j` of `t` if the neighbour across it is split.
     pub(crate) fn shared_midpoint(&self, t: u32, j: usize) -> Option<u32> {
         let (n, jn) = self.tris[t as usize].neighbour(j)?;
