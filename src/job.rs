@@ -448,7 +448,7 @@ impl Refining {
         let st = self.refiner.stats();
         let phase = progress.phase(format!("tessellate {}: {} leaves", self.what, st.leaves));
         let t1 = Instant::now();
-        let tess = self.refiner.tessellate();
+        let tess = self.refiner.into_tessellation();
         times.tessellate += t1.elapsed().as_secs_f64();
         drop(phase);
         budget.planned = budget.planned.saturating_add(

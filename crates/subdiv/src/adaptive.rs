@@ -176,8 +176,8 @@ impl AdaptiveRefiner {
             )
             .collect();
         for (v, (limit, normal, sides)) in limits.into_iter().enumerate() {
-            hierarchy.vertices[v].limit = limit;
-            hierarchy.vertices[v].normal = normal;
+            hierarchy.vertices.limit[v] = limit;
+            hierarchy.vertices.normal[v] = normal;
             if let Some(sides) = sides {
                 hierarchy.sides.insert(v as u32, sides);
             }
@@ -326,6 +326,12 @@ impl AdaptiveRefiner {
     /// The tessellation of the current leaves (see [`crate::tessellation`]).
     pub fn tessellate(&self) -> Tessellation {
         Tessellation::of(&self.growth.hierarchy)
+    }
+
+    /// [`AdaptiveRefiner::tessellate`], the refiner given up for it: the tessellation takes
+    /// the hierarchy's limit positions and normals instead of copying them.
+    pub fn into_tessellation(mut self) -> Tessellation {
+        Tessellation::taking(&mut self.growth.hierarchy)
     }
 }
 

@@ -161,6 +161,48 @@ impl Vertex {
     }
 }
 
+/// The vertex identities, a list per field: the tessellation takes the limit positions
+/// and normals as they are ([`crate::AdaptiveRefiner::into_tessellation`]), and a
+/// record of them all would be 56 bytes, its level padded to 8.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub(crate) struct Vertices {
+    /// Per identity, the level it was created at.
+    pub(crate) level: Vec<u8>,
+    /// Per identity, its limit position ([`Vertex::limit`]).
+    pub(crate) limit: Vec<DVec3>,
+    /// Per identity, its normal ([`Vertex::normal`]).
+    pub(crate) normal: Vec<DVec3>,
+}
+
+impl Vertices {
+    /// The number of identities.
+    pub(crate) fn len(&self) -> usize {
+        self.level.len()
+    }
+
+    /// Identity `v`, if it exists.
+    pub(crate) fn get(&self, v: usize) -> Option<Vertex> {
+        Some(Vertex {
+            level: *self.level.get(v)?,
+            limit: self.limit[v],
+            normal: self.normal[v],
+        })
+    }
+
+    /// Appends `v`.
+    pub(crate) fn push(&mut self, v: Vertex) {
+        self.level.push(v.level);
+        self.limit.push(v.limit);
+        self.normal.push(v.normal);
+    }
+
+    /// Bytes held by the lists.
+    fn bytes(&self) -> usize {
+        self.level.capacity()
+            + (self.limit.capacity() + self.normal.capacity()) * size_of::<DVec3>()
+    }
+}
+
 /// Why [`Hierarchy::validate`] failed.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum HierarchyError {
@@ -247,7 +289,7 @@ pub struct Hierarchy {
     /// All level vertices; the base vertices first, in input order.
     pub(crate) level_vertices: Vec<LevelVertex>,
     /// All vertex identities; the input vertices first.
-    pub(crate) vertices: Vec<Vertex>,
+    pub(crate) vertices: Vertices,
     /// The vertices whose crease edges part their faces into two or more sides (crease
     /// vertices and corners), by vertex identity.
     pub(crate) sides: FxHashMap<u32, Sides>,
@@ -292,14 +334,12 @@ impl Hierarchy {
                 up: NONE,
             })
             .collect();
-        let vertices = vec![
-            Vertex {
-                level: 0,
-                limit: DVec3::ZERO,
-                normal: DVec3::ZERO
-            };
-            mesh.num_vertices()
-        ];
+        let n = mesh.num_vertices();
+        let vertices = Vertices {
+            level: vec![0; n],
+            limit: vec![DVec3::ZERO; n],
+            normal: vec![DVec3::ZERO; n],
+        };
         let tris = mesh
             .faces()
             .map(|f| {
@@ -379,7 +419,7 @@ impl Hierarchy {
     }
 
     /// Vertex identity `v`, if it exists.
-    pub fn vertex(&self, v: u32) -> Option<&Vertex> {
+    pub fn vertex(&self, v: u32) -> Option<Vertex> {
         self.vertices.get(v as usize)
     }
 
@@ -399,10 +439,17 @@ impl Hierarchy {
         !self.sides.is_empty()
     }
 
-    /// The identity of level vertex `lv` (crate-internal: `lv` must exist).
+    /// The limit position of level vertex `lv`'s identity (crate-internal: `lv` must
+    /// exist).
     #[inline]
-    pub(crate) fn identity(&self, lv: u32) -> &Vertex {
-        &self.vertices[self.level_vertices[lv as usize].vertex as usize]
+    pub(crate) fn limit_of(&self, lv: u32) -> DVec3 {
+        self.vertices.limit[self.level_vertices[lv as usize].vertex as usize]
+    }
+
+    /// The normal of level vertex `lv`'s identity (crate-internal: `lv` must exist).
+    #[inline]
+    pub(crate) fn normal_of(&self, lv: u32) -> DVec3 {
+        self.vertices.normal[self.level_vertices[lv as usize].vertex as usize]
     }
 
     /// The deepest level of a leaf (0 before any split), kept as triangles are split
@@ -416,7 +463,7 @@ impl Hierarchy {
         self.tris.capacity() * size_of::<Tri>()
             + self.families.capacity() * size_of::<Family>()
             + self.level_vertices.capacity() * size_of::<LevelVertex>()
-            + self.vertices.capacity() * size_of::<Vertex>()
+            + self.vertices.bytes()
             + self
                 .sides
                 .values()

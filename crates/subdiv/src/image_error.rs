@@ -107,7 +107,7 @@ pub enum Criterion {
 /// The flat triangle of leaf `tri` as tessellated: its limit corners, with the unit normal
 /// of their plane (`None` for a degenerate one).
 fn flat(h: &Hierarchy, tri: &Tri) -> ([DVec3; 3], Option<DVec3>) {
-    let p = map3(tri.v, |lv| h.identity(lv).limit);
+    let p = map3(tri.v, |lv| h.limit_of(lv));
     (p, (p[1] - p[0]).cross(p[2] - p[0]).try_normalize())
 }
 
@@ -354,7 +354,7 @@ pub(crate) fn midpoint_normal_error(
     }
     let (p, n) = flat(h, tri);
     let nf = n?;
-    let normals = map3(tri.v, |lv| h.identity(lv).normal);
+    let normals = map3(tri.v, |lv| h.normal_of(lv));
     let area2 = (p[1] - p[0]).cross(p[2] - p[0]).dot(nf);
     if area2 <= 0.0 {
         return None;
@@ -428,7 +428,7 @@ impl NormalCone {
         let smooth = match h.scheme {
             Scheme::Loop => {
                 for (n, &lv) in normals.iter_mut().zip(&t.v) {
-                    *n = h.identity(lv).normal.try_normalize()?;
+                    *n = h.normal_of(lv).try_normalize()?;
                 }
                 3
             }

@@ -28,7 +28,7 @@ use crate::view::{RaySet, View};
 /// (limit positions). [`exceeds_angle`] is the same test against `ε_d` without the inverse
 /// trigonometry.
 pub fn angular_size(h: &Hierarchy, tri: &Tri, eye: DVec3) -> f64 {
-    widest_angle(map3(tri.v, |lv| h.identity(lv).limit - eye))
+    widest_angle(map3(tri.v, |lv| h.limit_of(lv) - eye))
 }
 
 /// The largest angle between two of the directions `d` (0 between a zero vector and any
@@ -47,7 +47,7 @@ fn widest_angle(d: [DVec3; 3]) -> f64 {
 /// Whether `ε(t) > ε_d`, given `cos ε_d`: some pair of corner directions is further apart.
 /// A corner at the eye has no direction and counts as apart from every other.
 pub fn exceeds_angle(h: &Hierarchy, tri: &Tri, eye: DVec3, cos_eps: f64) -> bool {
-    apart(map3(tri.v, |lv| h.identity(lv).limit - eye), cos_eps)
+    apart(map3(tri.v, |lv| h.limit_of(lv) - eye), cos_eps)
 }
 
 /// Whether some two of the directions `d` are more than `acos(cos_eps)` apart, a zero

@@ -13,7 +13,7 @@
 
 use rayon::prelude::*;
 
-use crate::hierarchy::{LevelVertex, NONE, Tri, Vertex, map3, next3};
+use crate::hierarchy::{LevelVertex, NONE, Tri, Vertices, map3, next3};
 use crate::limit::NextLevel;
 use crate::split::{Growth, Splitter};
 
@@ -90,17 +90,16 @@ impl Growth {
                     up: NONE,
                 }
             }));
-        h.vertices
-            .par_extend(verts.par_iter().with_min_len(tasks).map(|m| {
-                let p = &plans[m.plan as usize];
-                let (limit, normal) =
-                    p.points.limits[usize::from(m.what - 3)].expect("planned: the limit is made");
-                Vertex {
-                    level: p.tri.level + 1,
-                    limit,
-                    normal,
-                }
-            }));
+        let limits = |m: &Made| {
+            let p = &plans[m.plan as usize];
+            p.points.limits[usize::from(m.what - 3)].expect("planned: the limit is made")
+        };
+        let vs = &mut h.vertices;
+        let verts = verts.par_iter().with_min_len(tasks);
+        vs.level
+            .par_extend(verts.clone().map(|m| plans[m.plan as usize].tri.level + 1));
+        vs.limit.par_extend(verts.clone().map(|m| limits(m).0));
+        vs.normal.par_extend(verts.map(|m| limits(m).1));
         self.leaves += 3 * plans.len();
         n < run.len()
     }
@@ -203,17 +202,15 @@ impl Growth {
 
 /// Writes `extra` records past the end of `list` and drops them again, so that the pages the
 /// next records will fill are mapped already.
-fn touch_ahead(list: &mut Vec<Vertex>, extra: usize) {
-    let len = list.len();
-    list.resize(
-        len + extra,
-        Vertex {
-            level: 0,
-            limit: glam::DVec3::ZERO,
-            normal: glam::DVec3::ZERO,
-        },
-    );
-    list.truncate(len);
+fn touch_ahead(list: &mut Vertices, extra: usize) {
+    fn touch<T: Clone + Default>(list: &mut Vec<T>, extra: usize) {
+        let len = list.len();
+        list.resize(len + extra, T::default());
+        list.truncate(len);
+    }
+    touch(&mut list.level, extra);
+    touch(&mut list.limit, extra);
+    touch(&mut list.normal, extra);
 }
 
 /// Our children on edge `j` (first child `c`) and theirs on the same edge (edge `jn` of the

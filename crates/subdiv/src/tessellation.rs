@@ -71,20 +71,36 @@ impl Tessellation {
     /// children. The leaves are triangulated in parallel chunks, so the result does not
     /// depend on the threads.
     pub fn of(h: &Hierarchy) -> Self {
-        Self::build(h, false).0
+        let (positions, normals) = (h.vertices.limit.clone(), h.vertices.normal.clone());
+        Self::build(h, false, positions, normals).0
     }
 
     /// [`Tessellation::of`] with, per triangle, the hierarchy id of the leaf it comes from.
     pub fn with_leaves(h: &Hierarchy) -> (Self, Vec<u32>) {
-        Self::build(h, true)
+        let (positions, normals) = (h.vertices.limit.clone(), h.vertices.normal.clone());
+        Self::build(h, true, positions, normals)
     }
 
-    /// The tessellation and, if `keep_leaves` (else an empty list), each triangle's leaf.
-    fn build(h: &Hierarchy, keep_leaves: bool) -> (Self, Vec<u32>) {
-        // The identities in their order: read in sequence, not in the order the leaves
-        // name them (the bunny at 1080p, paper criterion, one thread: numbering the
-        // vertices in that order and gathering them took 1.0 s of a 2.6 s tessellation).
-        let (positions, normals) = h.vertices.par_iter().map(|v| (v.limit, v.normal)).unzip();
+    /// [`Tessellation::of`], taking the hierarchy's limit positions and normals for its own
+    /// instead of copying them; the hierarchy is left without them (to be dropped).
+    pub(crate) fn taking(h: &mut Hierarchy) -> Self {
+        let positions = std::mem::take(&mut h.vertices.limit);
+        let normals = std::mem::take(&mut h.vertices.normal);
+        Self::build(h, false, positions, normals).0
+    }
+
+    /// The tessellation of `h` with the identities' `positions` and `normals` and, if
+    /// `keep_leaves` (else an empty list), each triangle's leaf. Reads no limit position or
+    /// normal of `h`'s.
+    fn build(
+        h: &Hierarchy,
+        keep_leaves: bool,
+        positions: Vec<DVec3>,
+        normals: Vec<DVec3>,
+    ) -> (Self, Vec<u32>) {
+        // The identities in their order, not in the order the leaves name them (the bunny
+        // at 1080p, paper criterion, one thread: numbering the vertices in that order and
+        // gathering them took 1.0 s of a 2.6 s tessellation).
         let mut out = Tessellation {
             positions,
             normals,
@@ -123,12 +139,13 @@ impl Tessellation {
                 written: 0,
             })
             .collect();
+        let positions_of = &out.positions;
         h.tris
             .par_chunks(CHUNK)
             .zip(parts)
             .enumerate()
             .for_each(|(k, (tris, mut part))| {
-                triangulate(h, k * CHUNK, tris, &mut part);
+                triangulate(h, positions_of, k * CHUNK, tris, &mut part);
                 assert_eq!(part.written, part.triangles.len(), "the triangles counted");
             });
         if h.scheme == Scheme::Butterfly {
@@ -240,8 +257,8 @@ fn triangles_made(h: &Hierarchy, first: usize, tris: &[Tri]) -> usize {
 
 /// The triangles of the leaves among `tris` (triangles `first..` of `h`), through the
 /// hanging vertices on their edges (1: 2 triangles, 2: 3, 3: 4), in vertex ids, written to
-/// `out` with their leaves' levels, base triangles and ids.
-fn triangulate(h: &Hierarchy, first: usize, tris: &[Tri], out: &mut Part) {
+/// `out` with their leaves' levels, base triangles and ids (`positions`: the identities').
+fn triangulate(h: &Hierarchy, positions: &[DVec3], first: usize, tris: &[Tri], out: &mut Part) {
     for (i, tri) in tris.iter().enumerate() {
         if !tri.is_leaf() {
             continue;
@@ -252,7 +269,7 @@ fn triangulate(h: &Hierarchy, first: usize, tris: &[Tri], out: &mut Part) {
         let vertex = |lv: u32| h.level_vertices[lv as usize].vertex;
         let c = map3(tri.v, vertex);
         let m: [Option<u32>; 3] = map3([0, 1, 2], |j| h.shared_midpoint(t, j).map(vertex));
-        let p = |v: u32| h.vertices[v as usize].limit;
+        let p = |v: u32| positions[v as usize];
         match m.iter().filter(|x| x.is_some()).count() {
             0 => push(c),
             1 => {
@@ -294,8 +311,11 @@ fn triangulate(h: &Hierarchy, first: usize, tris: &[Tri], out: &mut Part) {
 mod tests {
     use subtrace_fixtures as fx;
 
+    use subtrace_mesh::HalfEdgeMesh;
+
     use super::*;
-    use crate::adaptive::randomly_split_refiner;
+    use crate::Creases;
+    use crate::adaptive::{randomly_split_refiner, randomly_split_refiner_with};
 
     #[test]
     fn the_leaves_of_the_triangles_are_the_leaves_they_come_from() {
@@ -326,14 +346,21 @@ mod tests {
 
     #[test]
     fn the_vertices_are_the_hierarchys_identities_each_named_by_a_triangle() {
-        // Hierarchies of mixed levels, closed and open (a vertex on the boundary, and one of
-        // a corner, stay corners of leaves too), on one thread and on two.
-        for (soup, splits, closed) in [
-            (fx::perturbed(fx::torus(10, 6), 3, 0.1), 900, true),
-            (fx::perturbed(fx::grid(6, 5), 4, 0.1), 300, false),
+        // Hierarchies of mixed levels, closed, open (a vertex on the boundary, and one of a
+        // corner, stay corners of leaves too) and with tagged creases (side normals), on
+        // one thread and on two, and with the positions and normals taken.
+        let creased = |m: &HalfEdgeMesh| Creases::by_dihedral_angle(m, 40.0);
+        for (soup, splits, closed, creases) in [
+            (fx::perturbed(fx::torus(10, 6), 3, 0.1), 900, true, None),
+            (fx::perturbed(fx::grid(6, 5), 4, 0.1), 300, false, None),
+            (fx::perturbed(fx::cube(), 3, 0.02), 200, true, Some(creased)),
         ] {
-            let r = randomly_split_refiner(&soup, splits, 5);
+            let r = match creases {
+                None => randomly_split_refiner(&soup, splits, 5),
+                Some(c) => randomly_split_refiner_with(&soup, c, splits, 5),
+            };
             let h = r.hierarchy();
+            assert_eq!(h.has_sides(), creases.is_some());
             let t = Tessellation::of(h);
             assert_eq!(t.positions.len(), h.num_vertices());
             for (v, (&p, &n)) in t.positions.iter().zip(&t.normals).enumerate() {
@@ -354,6 +381,8 @@ mod tests {
                 .build()
                 .unwrap();
             assert_eq!(two.install(|| Tessellation::of(h)), t, "two threads");
+            assert_eq!(Tessellation::taking(&mut h.clone()), t, "taken");
+            assert_eq!(r.into_tessellation(), t, "the refiner given up");
         }
     }
 }
