@@ -74,7 +74,14 @@ pub(crate) fn build_grouped_from(
     if triangles.len() < grouped_from.max(WIDTH) {
         let all: Vec<u32> = (0..triangles.len() as u32).collect();
         let mut bvh2 = Bvh2::default();
-        binary_tree(&mut ploc, &mut bvh2, &all, &bounds, quality);
+        binary_tree(
+            &mut ploc,
+            &mut bvh2,
+            &all,
+            &bounds,
+            &mut Vec::new(),
+            quality,
+        );
         tree.root = Collapse::new(&bvh2, &all, positions, triangles, &mut tree).run(1);
     } else {
         // A pipeline: each group's binary tree is collapsed (one thread) while the next
@@ -85,12 +92,20 @@ pub(crate) fn build_grouped_from(
         let mut top = WideNode::default();
         let mut built: Option<(usize, Bvh2)> = None;
         let mut spare = Bvh2::default();
+        // The groups' boxes, one list for all: each group's, made afresh, was 32 bytes a
+        // triangle of fresh pages (the bunny at 1080p, paper criterion, two threads: the
+        // render's minor faults 1 118 081 that way, 1 018 921 this way).
+        let mut aabbs = Vec::new();
         for next in 0..=groups.len() {
             let (made, collapsed) = rayon::join(
                 || {
                     groups.get(next).map(|part| {
                         let mut bvh2 = std::mem::take(&mut spare);
-                        binary_tree(&mut ploc, &mut bvh2, part, &bounds, quality);
+                        binary_tree(&mut ploc, &mut bvh2, part, &bounds, &mut aabbs, quality);
+                        if next + 1 == groups.len() {
+                            // Not kept through the last group's collapse.
+                            aabbs = Vec::new();
+                        }
                         (next, bvh2)
                     })
                 },
@@ -136,28 +151,28 @@ fn triangle_box(positions: &[Vec3], corners: [u32; 3]) -> Aabb {
 }
 
 /// Makes `bvh2` obvhs's binary tree over the triangles `ids` (its primitive `k` is
-/// `ids[k]`), with `ploc`'s buffers. Only the boxes go in (32 bytes a triangle), dropped
-/// as soon as PLOC is done.
+/// `ids[k]`), with `ploc`'s buffers. Only the boxes go in (32 bytes a triangle), made in
+/// `aabbs`, whose room the next group's reuses.
 fn binary_tree(
     ploc: &mut PlocBuilder,
     bvh2: &mut Bvh2,
     ids: &[u32],
     bounds: &(impl Fn(u32) -> Aabb + Sync),
+    aabbs: &mut Vec<Aabb>,
     quality: Quality,
 ) {
-    let aabbs: Vec<Aabb> = ids.par_iter().map(|&i| bounds(i)).collect();
+    ids.par_iter().map(|&i| bounds(i)).collect_into_vec(aabbs);
     ploc.build_with_bvh(
         bvh2,
         match quality {
             Quality::Frame => PlocSearchDistance::Medium,
             Quality::Quick => PlocSearchDistance::Minimum,
         },
-        &aabbs,
+        aabbs,
         (0..ids.len() as u32).collect(),
         SortPrecision::U64,
         3,
     );
-    drop(aabbs);
     if quality == Quality::Frame {
         ReinsertionOptimizer::default().run(bvh2, REINSERTION, None);
     }
@@ -532,6 +547,7 @@ mod tests {
             &mut bvh2,
             &ids,
             &bounds,
+            &mut Vec::new(),
             Quality::Frame,
         );
         let mut tree = WideTree::default();
