@@ -94,7 +94,7 @@ pub(crate) fn build_grouped_from(
         let mut spare = Bvh2::default();
         // The groups' boxes, one list for all: each group's, made afresh, was 32 bytes a
         // triangle of fresh pages (the bunny at 1080p, paper criterion, two threads: the
-        // render's minor faults 1 118 081 that way, 1 018 921 this way).
+        // render's minor faults 1 118 081 that way, 1 020 439 this way).
         let mut aabbs = Vec::new();
         for next in 0..=groups.len() {
             let (made, collapsed) = rayon::join(

@@ -19,6 +19,7 @@
 //! vertex per level it takes part in.
 
 use glam::DVec3;
+use rayon::prelude::*;
 use rustc_hash::FxHashMap;
 use subtrace_mesh::{HalfEdgeId, HalfEdgeMesh};
 
@@ -194,6 +195,19 @@ impl Vertices {
         self.level.push(v.level);
         self.limit.push(v.limit);
         self.normal.push(v.normal);
+    }
+
+    /// Appends the identities `vs` yields, in one pass over it.
+    pub(crate) fn par_extend(&mut self, vs: impl IndexedParallelIterator<Item = Vertex>) {
+        let mut lists = (
+            (
+                std::mem::take(&mut self.level),
+                std::mem::take(&mut self.limit),
+            ),
+            std::mem::take(&mut self.normal),
+        );
+        lists.par_extend(vs.map(|v| ((v.level, v.limit), v.normal)));
+        ((self.level, self.limit), self.normal) = lists;
     }
 
     /// Bytes held by the lists.

@@ -13,7 +13,7 @@
 
 use rayon::prelude::*;
 
-use crate::hierarchy::{LevelVertex, NONE, Tri, Vertices, map3, next3};
+use crate::hierarchy::{LevelVertex, NONE, Tri, Vertex, Vertices, map3, next3};
 use crate::limit::NextLevel;
 use crate::split::{Growth, Splitter};
 
@@ -90,16 +90,17 @@ impl Growth {
                     up: NONE,
                 }
             }));
-        let limits = |m: &Made| {
-            let p = &plans[m.plan as usize];
-            p.points.limits[usize::from(m.what - 3)].expect("planned: the limit is made")
-        };
-        let vs = &mut h.vertices;
-        let verts = verts.par_iter().with_min_len(tasks);
-        vs.level
-            .par_extend(verts.clone().map(|m| plans[m.plan as usize].tri.level + 1));
-        vs.limit.par_extend(verts.clone().map(|m| limits(m).0));
-        vs.normal.par_extend(verts.map(|m| limits(m).1));
+        h.vertices
+            .par_extend(verts.par_iter().with_min_len(tasks).map(|m| {
+                let p = &plans[m.plan as usize];
+                let (limit, normal) =
+                    p.points.limits[usize::from(m.what - 3)].expect("planned: the limit is made");
+                Vertex {
+                    level: p.tri.level + 1,
+                    limit,
+                    normal,
+                }
+            }));
         self.leaves += 3 * plans.len();
         n < run.len()
     }

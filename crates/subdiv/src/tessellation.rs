@@ -99,8 +99,8 @@ impl Tessellation {
         normals: Vec<DVec3>,
     ) -> (Self, Vec<u32>) {
         // The identities in their order, not in the order the leaves name them (the bunny
-        // at 1080p, paper criterion, one thread: numbering the vertices in that order and
-        // gathering them took 1.0 s of a 2.6 s tessellation).
+        // at 1080p, paper criterion, one thread, two runs: numbering the vertices in that
+        // order and gathering them took 0.82–1.06 s of a 2.61–2.79 s tessellation).
         let mut out = Tessellation {
             positions,
             normals,
@@ -202,10 +202,9 @@ fn parts_of<'a, T>(mut list: &'a mut [T], lens: &[usize]) -> impl Iterator<Item 
 }
 
 /// [`Tessellation::normal_indices`] of `t`'s triangles (`t.base` the base triangle of each
-/// triangle),
-/// appending each side normal they use to `t.normals` once: Loop's limit normal of the side
-/// ([`Hierarchy::sides`]), or for the butterfly the area-weighted normal of the side's
-/// triangles at the vertex (Gouraud's, one side at a time).
+/// triangle), appending each side normal they use to `t.normals` once: Loop's limit normal
+/// of the side ([`Hierarchy::sides`]), or for the butterfly the area-weighted normal of the
+/// side's triangles at the vertex (Gouraud's, one side at a time).
 fn side_normal_indices(h: &Hierarchy, t: &mut Tessellation) -> Vec<[u32; 3]> {
     let mut slot: FxHashMap<(u32, u8), u32> = FxHashMap::default();
     let first = t.normals.len();
