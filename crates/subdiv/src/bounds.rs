@@ -121,6 +121,11 @@ fn detail_of_ring(h: &Hierarchy, patch: &mut Patch) -> Option<f64> {
     Some(detail)
 }
 
+/// How much larger than itself, relative to the size of the coordinates, a volume is when
+/// rays are tested against it ([`BoundingVolume::ray_interval`]): about 10⁴ times the
+/// rounding of `f64`.
+pub const RAY_PAD: f64 = 1e-12;
+
 /// A bounding volume: a box, optionally intersected with the slab
 /// `lo ≤ dot(normal, p) ≤ hi`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -185,10 +190,24 @@ impl BoundingVolume {
 
     /// The parametric interval `[t0, t1]` of the ray `origin + t·dir` inside the volume
     /// clipped to `[0, t_max]`, or `None` if the ray misses it.
+    ///
+    /// The volume is taken [`RAY_PAD`] times the size of the coordinates larger on every
+    /// side, far more than the rounding of the parameters at which the ray meets its
+    /// planes: a flat patch has a box and a slab of no width, which rays through it would
+    /// otherwise miss where those parameters round apart (with no pad, 730 of 1824 pixel
+    /// rays through a flat triangle at `z = 0` missed its box and slab:
+    /// `a_ray_through_a_flat_patch_meets_its_volume`).
     pub fn ray_interval(&self, origin: DVec3, dir: DVec3, t_max: f64) -> Option<(f64, f64)> {
+        let scale = self
+            .min
+            .abs()
+            .max(self.max.abs())
+            .max(origin.abs())
+            .max_element();
+        let pad = RAY_PAD * scale;
         let inv = dir.recip();
-        let a = (self.min - origin) * inv;
-        let b = (self.max - origin) * inv;
+        let a = (self.min - DVec3::splat(pad) - origin) * inv;
+        let b = (self.max + DVec3::splat(pad) - origin) * inv;
         let (lo, hi) = (a.min(b), a.max(b));
         // NaN (0 * inf) components come from rays parallel to a face through its plane;
         // treat them as unconstrained, which stays conservative.
@@ -202,6 +221,7 @@ impl BoundingVolume {
             .min(pick(hi.z, t_max))
             .min(t_max);
         if let Some((n, s0, s1)) = self.slab {
+            let (s0, s1) = (s0 - pad, s1 + pad);
             let dn = n.dot(dir);
             let on = n.dot(origin);
             if dn.abs() < 1e-300 {
@@ -259,7 +279,8 @@ mod tests {
         let hit = v
             .ray_interval(DVec3::new(-1.0, 0.5, 0.5), DVec3::X, 10.0)
             .unwrap();
-        assert!((hit.0 - 1.2).abs() < 1e-12 && (hit.1 - 1.4).abs() < 1e-12);
+        // To the pad (`RAY_PAD`).
+        assert!((hit.0 - 1.2).abs() < 1e-10 && (hit.1 - 1.4).abs() < 1e-10);
         assert!(
             v.ray_interval(DVec3::new(-1.0, 2.0, 0.5), DVec3::X, 10.0)
                 .is_none()
@@ -275,5 +296,60 @@ mod tests {
                 .is_none()
         );
         assert!(v.grown(0.5).contains(DVec3::new(0.8, 0.5, 0.5), 0.0));
+    }
+
+    #[test]
+    fn a_ray_through_a_flat_patch_meets_its_volume() {
+        // Flat triangles in axis planes and in a tilted one: their boxes and slabs have no
+        // width. Every ray through a point inside meets the volume, from eyes all round.
+        let mut state = 0x243f_6a88_85a3_08d3u64;
+        let mut unit = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let flat = [
+            [
+                DVec3::new(0.1, 0.1, 0.0),
+                DVec3::new(0.6, 0.1, 0.0),
+                DVec3::new(0.1, 0.6, 0.0),
+            ],
+            [
+                DVec3::new(0.3, -2.0, 0.1),
+                DVec3::new(0.3, 1.0, 0.7),
+                DVec3::new(0.3, 0.2, -1.3),
+            ],
+            [
+                DVec3::new(0.0, 0.0, 0.0),
+                DVec3::new(1.0, 1.0, 0.0),
+                DVec3::new(0.0, 0.0, 1.0),
+            ],
+        ];
+        let mut rays = 0;
+        for tri in flat {
+            let n = (tri[1] - tri[0]).cross(tri[2] - tri[0]).normalize();
+            let boxed = BoundingVolume::of_points(tri).unwrap();
+            for v in [boxed, boxed.with_slab(n, tri)] {
+                for _ in 0..2000 {
+                    let (u, w) = (unit(), unit());
+                    let (u, w) = if u + w > 1.0 {
+                        (1.0 - u, 1.0 - w)
+                    } else {
+                        (u, w)
+                    };
+                    let p = tri[0] + u * (tri[1] - tri[0]) + w * (tri[2] - tri[0]);
+                    let eye = p + 4.0 * DVec3::new(unit() - 0.5, unit() - 0.5, unit() - 0.5);
+                    let d = (p - eye).normalize();
+                    let (t0, t1) = v
+                        .ray_interval(eye, d, f64::INFINITY)
+                        .unwrap_or_else(|| panic!("{eye} towards {p} misses {v:?}"));
+                    let t = (p - eye).length();
+                    assert!(t0 <= t * (1.0 + 1e-9) && t * (1.0 - 1e-9) <= t1);
+                    rays += 1;
+                }
+            }
+        }
+        assert_eq!(rays, 12_000);
     }
 }
