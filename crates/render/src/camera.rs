@@ -216,6 +216,12 @@ fn hash(mut z: u64) -> u64 {
     z ^ (z >> 31)
 }
 
+/// The widest triangle, in pixels across either axis of the screen, that
+/// [`RaySet::passes_through`] looks at. The bunny at 1080p (paper criterion): at 3 pixels,
+/// 604 k of the 900 k leaves its fifth pass asked were passed through, and 509 k of those
+/// had their subsets made anyway for their children; at 2 pixels, 158 k and 64 k.
+const PASS_THROUGH_MAX_SPAN: f64 = 2.0;
+
 /// The sample rays of a rectangle of pixels `[x0, x1) × [y0, y1)`.
 #[derive(Clone, Copy, Debug)]
 pub struct SampleRect<'a> {
@@ -248,6 +254,75 @@ impl RaySet for SampleRect<'_> {
             camera: cam,
             rect,
             depth: self.depth,
+        })
+    }
+
+    fn passes_through(&self, corners: [DVec3; 3]) -> bool {
+        let cam = self.camera;
+        let mut p = [(0.0, 0.0); 3];
+        for (q, &c) in p.iter_mut().zip(&corners) {
+            match cam.project(c) {
+                Some(x) => *q = x,
+                None => return false,
+            }
+        }
+        let [a, b, c] = p;
+        let (lx, hx) = (a.0.min(b.0).min(c.0), a.0.max(b.0).max(c.0));
+        let (ly, hy) = (a.1.min(b.1).min(c.1), a.1.max(b.1).max(c.1));
+        // Only small triangles are worth it: a larger one's children are tested too, and
+        // they need its subset, which is then made anyway. (Written so that NaN says no.)
+        if !(hx - lx <= PASS_THROUGH_MAX_SPAN && hy - ly <= PASS_THROUGH_MAX_SPAN) {
+            return false;
+        }
+        // The pixels of this set whose samples can lie in the triangle's box: with one
+        // sample a pixel, those whose centres do (often none: most such triangles are about
+        // a pixel wide).
+        let r = self.rect;
+        let shift = if cam.samples <= 1 { 0.5 } else { 0.0 };
+        let span = |lo: f64, hi: f64, from: u32, to: u32| {
+            let lo = if shift > 0.0 {
+                (lo - shift).ceil()
+            } else {
+                lo.floor()
+            };
+            let (lo, hi) = (
+                lo.max(f64::from(from)),
+                ((hi - shift).floor() + 1.0).min(f64::from(to)),
+            );
+            (lo < hi).then_some((lo as u32, hi as u32))
+        };
+        let (Some((x0, x1)), Some((y0, y1))) = (span(lx, hx, r.x0, r.x1), span(ly, hy, r.y0, r.y1))
+        else {
+            return false;
+        };
+        // Each edge's side of a sample `(x, y)` as `u x + v y + w`, positive inside (the sign
+        // of twice the signed area makes it so for either winding). A sample must be
+        // `CLEAR` pixels inside each edge, far above the rounding of a projection or a ray
+        // (about 1e-12 pixels at these scales), so that its ray meets the triangle's inside,
+        // and so every volume that holds the triangle: `(u x + v y + w)² > CLEAR² (u² + v²)`.
+        const CLEAR: f64 = 1e-6;
+        let area = (b.0 - a.0) * (c.1 - a.1) - (b.1 - a.1) * (c.0 - a.0);
+        // Degenerate (or NaN) on screen: say no.
+        if area.abs().partial_cmp(&1e-12) != Some(std::cmp::Ordering::Greater) {
+            return false;
+        }
+        let sign = area.signum();
+        let edge = |p: (f64, f64), q: (f64, f64)| {
+            let (u, v) = (sign * (p.1 - q.1), sign * (q.0 - p.0));
+            (u, v, -(u * p.0 + v * p.1), CLEAR * CLEAR * (u * u + v * v))
+        };
+        let edges = [edge(a, b), edge(b, c), edge(c, a)];
+        let inside = |x: f64, y: f64| {
+            edges.iter().all(|&(u, v, w, clear2)| {
+                let e = u * x + v * y + w;
+                e > 0.0 && e * e > clear2
+            })
+        };
+        (y0..y1).any(|y| {
+            (x0..x1).any(|x| {
+                cam.sample_offsets(x, y)
+                    .any(|(dx, dy)| inside(f64::from(x) + dx, f64::from(y) + dy))
+            })
         })
     }
 
@@ -519,6 +594,130 @@ mod tests {
             hit_sets > 50 && empty_sets > 50,
             "{hit_sets} hit, {empty_sets} empty"
         );
+    }
+
+    /// Whether the ray `o + t d` meets the triangle `[a, b, c]` at `t > 0` with every
+    /// barycentric coordinate above `margin` (Möller–Trumbore in f64).
+    fn meets_inside(o: DVec3, d: DVec3, [a, b, c]: [DVec3; 3], margin: f64) -> bool {
+        let (e1, e2) = (b - a, c - a);
+        let p = d.cross(e2);
+        let det = e1.dot(p);
+        if det.abs() < 1e-300 {
+            return false;
+        }
+        let s = o - a;
+        let u = s.dot(p) / det;
+        let q = s.cross(e1);
+        let v = d.dot(q) / det;
+        let t = e2.dot(q) / det;
+        t > 0.0 && u > margin && v > margin && 1.0 - u - v > margin
+    }
+
+    #[test]
+    fn a_set_a_ray_passes_through_a_triangle_by_hits_every_volume_that_holds_it() {
+        // Random triangles about a pixel wide, near and far, inside and across the edge of
+        // the view and of a random part of it, on both projections and with 1 and 4 samples
+        // a pixel. Where `passes_through` says yes, a sample ray of the set meets the
+        // triangle's inside (brute force over the set's pixels), and `restrict` finds rays
+        // for the tightest volumes that hold it: the triangle's box, and that box cut by the
+        // triangle's own plane (a slab of zero width), with and without more points.
+        let mut state = 0x6a09_e667_f3bc_c908u64;
+        let mut unit = || {
+            state = hash(state);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let projections = [
+            Projection::Pinhole { fov_y_deg: 40.0 },
+            Projection::Orthographic { height: 3.0 },
+        ];
+        let (mut yes, mut no_but_hit, mut no) = (0, 0, 0);
+        for (samples, projection) in [
+            (1, projections[0]),
+            (2, projections[0]),
+            (1, projections[1]),
+        ] {
+            let c = camera_with(samples, projection);
+            let full = (&c).rays();
+            for k in 0..3000 {
+                let set = if k % 3 == 0 {
+                    let (x0, y0) = ((unit() * 60.0) as u32, (unit() * 44.0) as u32);
+                    let (x1, y1) = (
+                        x0 + 1 + (unit() * 8.0) as u32,
+                        y0 + 1 + (unit() * 8.0) as u32,
+                    );
+                    SampleRect {
+                        rect: Rect { x0, y0, x1, y1 },
+                        ..full
+                    }
+                } else {
+                    full
+                };
+                // A point on the ray through a random spot of (or just beside) the set.
+                let r = set.rect;
+                let (sx, sy) = (
+                    f64::from(r.x0) - 1.0 + unit() * f64::from(r.x1 - r.x0 + 2),
+                    f64::from(r.y0) - 1.0 + unit() * f64::from(r.y1 - r.y0 + 2),
+                );
+                let (o, d) = c.ray(sx, sy);
+                let depth = 1.0 + 7.0 * unit();
+                let centre = o + depth * d;
+                // About a pixel at that depth, a third of them wider than the test looks at.
+                let pixel = match projection {
+                    Projection::Pinhole { .. } => depth * c.pixel_angle(),
+                    Projection::Orthographic { height } => height / f64::from(c.height),
+                };
+                let size = pixel * (0.3 + 2.5 * unit());
+                let tri: [DVec3; 3] = std::array::from_fn(|_| {
+                    centre + size * DVec3::new(unit() - 0.5, unit() - 0.5, unit() - 0.5)
+                });
+                let hit = (r.y0..r.y1).any(|y| {
+                    (r.x0..r.x1).any(|x| {
+                        c.sample_offsets(x, y).any(|(dx, dy)| {
+                            let (o, d) = c.ray(f64::from(x) + dx, f64::from(y) + dy);
+                            meets_inside(o, d, tri, 1e-9)
+                        })
+                    })
+                });
+                if !set.passes_through(tri) {
+                    if hit {
+                        no_but_hit += 1;
+                    } else {
+                        no += 1;
+                    }
+                    continue;
+                }
+                yes += 1;
+                assert!(hit, "no ray of {r:?} meets {tri:?}, yet it passes through");
+                let bx = BoundingVolume::of_points(tri).unwrap();
+                let n = (tri[1] - tri[0]).cross(tri[2] - tri[0]).normalize();
+                let more = tri[0] + 3.0 * size * DVec3::new(unit(), unit(), unit());
+                let volumes = [
+                    bx,
+                    bx.with_slab(n, tri),
+                    BoundingVolume::of_points([tri[0], tri[1], tri[2], more])
+                        .unwrap()
+                        .with_slab(n, [tri[0], tri[1], tri[2], more]),
+                ];
+                for v in volumes {
+                    assert!(
+                        set.restrict(&v).is_some(),
+                        "a ray of {r:?} passes through {tri:?}, but none hits {v:?}"
+                    );
+                }
+            }
+        }
+        assert!(
+            yes > 1000 && no > 1000 && no_but_hit > 100,
+            "{yes} pass, {no} miss, {no_but_hit} hit but not told"
+        );
+        // Larger triangles are not looked at.
+        let c = camera_with(1, projections[0]);
+        let wide = [
+            DVec3::new(-1.0, -1.0, 0.0),
+            DVec3::new(1.0, -1.0, 0.0),
+            DVec3::Y,
+        ];
+        assert!(!(&c).rays().passes_through(wide));
     }
 
     #[test]

@@ -328,6 +328,14 @@ pub(crate) fn faces_away(
     axis.angle_between(to) + theta + phi < std::f64::consts::FRAC_PI_2
 }
 
+/// The bit of a place in [`RaySubsets`]'s table that says the subset there is untested:
+/// the parent's rays, of which one passes through the leaf's limit corners' triangle
+/// ([`RaySet::passes_through`]), so `P`'s rays half is 1 without the volume. The subset is
+/// made from them only if a child of the leaf needs it ([`RaySubsets::make_untested`]). A
+/// bit, not an enum beside each subset: that would make every evaluated leaf's entry
+/// larger.
+const UNTESTED: u32 = 1 << 31;
+
 /// Ids per block of [`RaySubsets`]'s table filled as one task.
 const PLACE_BLOCK: usize = 1 << 16;
 
@@ -345,7 +353,8 @@ pub(crate) struct RaySubsets<R> {
     root: R,
     /// The first evaluated leaf's id.
     first: u32,
-    /// For each id from `first` on, its place in `kept` if it is kept, or [`NONE`].
+    /// For each id from `first` on, its place in `kept` if it is kept (with [`UNTESTED`]
+    /// set if the subset there is the parent's rays), or [`NONE`].
     place: Vec<u32>,
     /// The evaluated leaves' subsets, of which those `place` names are kept.
     kept: Vec<Option<R>>,
@@ -372,21 +381,73 @@ impl<R: RaySet> RaySubsets<R> {
             .and_then(|k| self.place.get(k as usize))
             .filter(|&&p| p != NONE);
         match place {
+            Some(&p) if p & UNTESTED != 0 => {
+                debug_assert!(false, "the subset of {t} was asked before it was made");
+                None
+            }
             Some(&p) => Some(self.kept[p as usize].as_ref()),
             None => self.ancestors.get(&t).map(Option::as_ref),
         }
     }
 
+    /// Makes the untested subsets ([`UNTESTED`]) of the parents of `leaves` (which
+    /// ascend, so siblings are adjacent), in parallel, from the rays kept with them: what
+    /// evaluating their volumes would have made.
+    fn make_untested(&mut self, h: &Hierarchy, leaves: &[u32]) {
+        let mut untested = Vec::new();
+        let mut last = None;
+        for &t in leaves {
+            let Some(p) = h.parent(t) else { continue };
+            if last == Some(p) {
+                continue;
+            }
+            last = Some(p);
+            if let Some(k) = p.checked_sub(self.first)
+                && let Some(&place) = self.place.get(k as usize)
+                && place != NONE
+                && place & UNTESTED != 0
+            {
+                untested.push((k, p));
+            }
+        }
+        let (kept, place) = (&self.kept, &self.place);
+        let made: Vec<Option<R>> = untested
+            .par_iter()
+            .map_init(Patch::default, |patch, &(k, p)| {
+                let rays = kept[(place[k as usize] & !UNTESTED) as usize]
+                    .as_ref()
+                    .expect("an untested subset holds its parent's rays");
+                rays.restrict(&leaf_volume_with(h, p, patch))
+            })
+            .collect();
+        for (&(k, _), sub) in untested.iter().zip(made) {
+            let at = &mut self.place[k as usize];
+            *at &= !UNTESTED;
+            self.kept[*at as usize] = sub;
+        }
+    }
+
     /// Keeps `subsets[i]` for triangle `ids[i]` where it is `Some` and `kept(ids[i])`, in
-    /// place of every other subset; `ids` must ascend (as the fresh leaves do), so the
-    /// table is filled in parallel. The subsets stay where they are: only the table is
-    /// new.
+    /// place of every other subset, as untested where `untested[i]`; `ids` must ascend (as
+    /// the fresh leaves do), so the table is filled in parallel. The subsets stay where they
+    /// are: only the table is new.
     ///
     /// # Panics
     ///
-    /// If `ids` and `subsets` differ in length, or `ids` does not ascend.
-    fn keep(&mut self, ids: &[u32], subsets: Vec<Option<R>>, kept: impl Fn(u32) -> bool + Sync) {
+    /// If `ids`, `subsets` and `untested` differ in length, or `ids` does not ascend.
+    fn keep(
+        &mut self,
+        ids: &[u32],
+        subsets: Vec<Option<R>>,
+        untested: &[bool],
+        kept: impl Fn(u32) -> bool + Sync,
+    ) {
         assert_eq!(ids.len(), subsets.len(), "an id for each subset");
+        assert_eq!(ids.len(), untested.len(), "an id for each flag");
+        assert!(
+            ids.len() < UNTESTED as usize,
+            "places leave the untested bit free"
+        );
         assert!(ids.is_sorted(), "the ids ascend");
         self.ancestors.clear();
         self.place = Vec::new();
@@ -407,7 +468,7 @@ impl<R: RaySet> RaySubsets<R> {
                     *slot = NONE;
                     if ids.get(i) == Some(&id) {
                         if subsets[i].is_some() && kept(id) {
-                            *slot = i as u32;
+                            *slot = i as u32 | if untested[i] { UNTESTED } else { 0 };
                         }
                         i += 1;
                     }
@@ -497,7 +558,9 @@ impl<R: RaySet> Predicate<R> {
                 tri.is_leaf() && (!paper || exceeds_angle(h, tri, eye, cos_eps))
             })
             .collect();
-        // Ray subsets of parents that were split without being evaluated.
+        // Ray subsets of parents left untested, then of parents that were split without
+        // being evaluated.
+        self.rays.make_untested(h, &big);
         let mut last = None;
         let mut patch = Patch::default();
         for &t in &big {
@@ -514,12 +577,22 @@ impl<R: RaySet> Predicate<R> {
         // `big` (collected to its exact length at once: growing per thread cost 5 % of a
         // large render, most of it the kernel's zeroing of the fresh pages).
         let mut evaluated: Vec<Option<R>> = Vec::new();
+        let mut untested: Vec<bool> = Vec::new();
+        // The paper's rays half of `P` holds without the volume where a ray of the parent's
+        // passes through the leaf's limit corners' triangle: the triangle lies in the convex
+        // hull of the limit patch, and so in every convex volume that holds the patch.
+        let may_skip = paper && !cull;
         big.par_iter()
             .map_init(
                 || (Patch::default(), Vec::new()),
                 |(patch, scratch), &t| {
                     let tri = &h.tris[t as usize];
-                    let parent_rays = rays.of_parent(h, t)?;
+                    let Some(parent_rays) = rays.of_parent(h, t) else {
+                        return (None, false);
+                    };
+                    if may_skip && parent_rays.passes_through(map3(tri.v, |lv| h.limit_of(lv))) {
+                        return (Some(parent_rays), true);
+                    }
                     let (volume, source) = volume_and_source(h, t, patch);
                     let at = &h.tris[source as usize];
                     // The paper's criterion culls by the control faces alone: culled, its
@@ -527,7 +600,7 @@ impl<R: RaySet> Predicate<R> {
                     // normal cone would leave more of those coarse.
                     match criterion {
                         Criterion::Paper if cull && faces_away(h, patch, &volume, eye, scratch) => {
-                            return None;
+                            return (None, false);
                         }
                         Criterion::Paper => {}
                         Criterion::Error(c) => {
@@ -566,22 +639,24 @@ impl<R: RaySet> Predicate<R> {
                                 })
                             };
                             if !shows {
-                                return None;
+                                return (None, false);
                             }
-                            let sub = parent_rays.restrict(&volume)?;
+                            let Some(sub) = parent_rays.restrict(&volume) else {
+                                return (None, false);
+                            };
                             if !hidden
                                 && sub.occluded(&volume)
                                 && !casts_shadow_edge(patch, scratch)
                             {
-                                return None;
+                                return (None, false);
                             }
-                            return Some(sub);
+                            return (Some(sub), false);
                         }
                     }
-                    parent_rays.restrict(&volume)
+                    (parent_rays.restrict(&volume), false)
                 },
             )
-            .collect_into_vec(&mut evaluated);
+            .unzip_into_vecs(&mut evaluated, &mut untested);
         // The leaves some ray reaches and that are below `max_level` are selected; the
         // others some ray reaches are held there. Only the selected leaves' subsets are
         // needed again (by their children; the others are recomputed from the root if a
@@ -597,7 +672,7 @@ impl<R: RaySet> Predicate<R> {
             .filter(|&(&t, sub)| sub.is_some() && below(t))
             .map(|(&t, _)| t)
             .collect();
-        self.rays.keep(&big, evaluated, below);
+        self.rays.keep(&big, evaluated, &untested, below);
         Selection {
             held_at_max_level: reached - selected.len(),
             selected,
@@ -629,6 +704,7 @@ mod tests {
         r.keep(
             &[7, 40, 1000],
             vec![Some(Tag(2)), Some(Tag(1)), Some(Tag(3))],
+            &[false; 3],
             all,
         );
         assert_eq!(r.get(7), Some(Some(&Tag(2))));
@@ -643,17 +719,20 @@ mod tests {
         assert_eq!(r.get(5), Some(None));
         assert_eq!(r.get(41), Some(Some(&Tag(4))));
         // Keeping anew forgets everything before.
-        r.keep(&[3], vec![Some(Tag(5))], all);
+        r.keep(&[3], vec![Some(Tag(5))], &[false], all);
         assert_eq!(r.get(3), Some(Some(&Tag(5))));
         for t in [5, 7, 41] {
             assert_eq!(r.get(t), None, "{t}");
         }
-        r.keep(&[], Vec::new(), all);
+        r.keep(&[], Vec::new(), &[], all);
         assert_eq!(r.get(3), None);
         // Neither the leaves no ray reaches nor those the filter leaves out are kept.
-        r.keep(&[2, 4, 6], vec![Some(Tag(2)), None, Some(Tag(6))], |t| {
-            t != 6
-        });
+        r.keep(
+            &[2, 4, 6],
+            vec![Some(Tag(2)), None, Some(Tag(6))],
+            &[false; 3],
+            |t| t != 6,
+        );
         assert_eq!(r.get(2), Some(Some(&Tag(2))));
         assert_eq!(r.get(4), None);
         assert_eq!(r.get(6), None);
@@ -661,7 +740,7 @@ mod tests {
         // one left out.
         let ids: Vec<u32> = (9..3 * PLACE_BLOCK as u32).step_by(7).collect();
         let tags = ids.iter().map(|&t| Some(Tag(t))).collect();
-        r.keep(&ids, tags, |t| t % 3 != 0);
+        r.keep(&ids, tags, &vec![false; ids.len()], |t| t % 3 != 0);
         for t in 0..3 * PLACE_BLOCK as u32 + 9 {
             let want = (t >= 9 && (t - 9) % 7 == 0 && t < 3 * PLACE_BLOCK as u32 && t % 3 != 0)
                 .then_some(t);
@@ -710,10 +789,81 @@ mod tests {
         }
     }
 
+    /// A ray set that remembers the volumes it was restricted by (their boxes' bits), after
+    /// a tag.
+    #[derive(Clone, Debug, PartialEq)]
+    struct Trail(Vec<[u64; 6]>);
+
+    fn bits(v: &BoundingVolume) -> [u64; 6] {
+        let [a, b, c] = v.min.to_array().map(f64::to_bits);
+        let [d, e, f] = v.max.to_array().map(f64::to_bits);
+        [a, b, c, d, e, f]
+    }
+
+    impl RaySet for Trail {
+        fn restrict(&self, volume: &BoundingVolume) -> Option<Self> {
+            let mut trail = self.0.clone();
+            trail.push(bits(volume));
+            Some(Trail(trail))
+        }
+    }
+
+    #[test]
+    fn untested_subsets_are_made_from_their_rays_and_volume_when_a_child_asks() {
+        let r =
+            crate::adaptive::randomly_split_refiner(&fx::perturbed(fx::torus(6, 4), 2, 0.1), 60, 9);
+        let h = r.hierarchy();
+        let parents: Vec<u32> = (0..h.num_tris() as u32)
+            .filter(|&t| !h.tris[t as usize].is_leaf())
+            .collect();
+        assert!(parents.len() > 40, "{} split", parents.len());
+        // Each parent's rays tagged with its id; two of three left untested.
+        let tag = |p: u32| [u64::from(p); 6];
+        let untested: Vec<bool> = parents.iter().map(|&p| p % 3 != 0).collect();
+        let mut subsets = RaySubsets::new(Trail(Vec::new()));
+        subsets.keep(
+            &parents,
+            parents.iter().map(|&p| Some(Trail(vec![tag(p)]))).collect(),
+            &untested,
+            |_| true,
+        );
+        // The children of every parent but every fifth ask, in ascending order.
+        let asks = |i: usize| i % 5 != 4;
+        let mut children: Vec<u32> = (0..parents.len())
+            .filter(|&i| asks(i))
+            .flat_map(|i| {
+                let c = h.tris[parents[i] as usize].child;
+                c..c + 4
+            })
+            .collect();
+        children.sort_unstable();
+        subsets.make_untested(h, &children);
+        for (i, &p) in parents.iter().enumerate() {
+            if untested[i] && !asks(i) {
+                let place = subsets.place[(p - subsets.first) as usize];
+                assert!(
+                    place & UNTESTED != 0,
+                    "{p}: nobody asked, so still untested"
+                );
+                continue;
+            }
+            let mut want = vec![tag(p)];
+            if untested[i] {
+                want.push(bits(&leaf_volume(h, p)));
+            }
+            assert_eq!(subsets.get(p), Some(Some(&Trail(want))), "{p}");
+        }
+    }
+
     #[test]
     #[should_panic(expected = "the ids ascend")]
     fn subsets_are_kept_only_for_ascending_ids() {
-        RaySubsets::new(Tag(0)).keep(&[40, 7], vec![Some(Tag(1)), Some(Tag(2))], |_| true);
+        RaySubsets::new(Tag(0)).keep(
+            &[40, 7],
+            vec![Some(Tag(1)), Some(Tag(2))],
+            &[false; 2],
+            |_| true,
+        );
     }
 
     #[test]

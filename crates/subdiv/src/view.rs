@@ -24,6 +24,16 @@ pub trait RaySet: Clone + Send + Sync {
         let _ = volume;
         false
     }
+
+    /// Whether some ray of this set passes through the inside of the triangle `corners`,
+    /// clear of its edges: then [`RaySet::restrict`] of every convex volume that holds the
+    /// triangle is `Some`, and the paper's `P` can answer without the volume
+    /// (`docs/algorithm.md`, "The selection predicate P"). `true` must be a proof of that;
+    /// a set that cannot tell answers `false`, the default.
+    fn passes_through(&self, corners: [DVec3; 3]) -> bool {
+        let _ = corners;
+        false
+    }
 }
 
 /// The camera as refinement sees it.
