@@ -1,7 +1,8 @@
 //! What refinement needs of the camera: the eye, the angular resolution `ε_d`, and the
 //! frame's rays as a set that answers "does any ray of this set hit this volume" and hands
 //! a child the subset that hits its volume, so refinement costs about rays × depth, not
-//! rays × triangles. The renderer's cameras implement [`View`] (with [`restrict_rect`] for
+//! rays × triangles (and, where it can tell, "does a ray of this set pass through this
+//! triangle", which spares the paper's `P` a volume). The renderer's cameras implement [`View`] (with [`restrict_rect`] for
 //! their pixel rectangles); [`EverythingView`] and [`AllRays`] are simple ones for tests
 //! and tools.
 
