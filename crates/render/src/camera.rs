@@ -614,7 +614,7 @@ mod tests {
     }
 
     #[test]
-    fn a_set_a_ray_passes_through_a_triangle_by_hits_every_volume_that_holds_it() {
+    fn a_set_whose_ray_passes_through_a_triangle_finds_rays_for_every_volume_holding_it() {
         // Random triangles about a pixel wide, near and far, inside and across the edge of
         // the view and of a random part of it, on both projections and with 1 and 4 samples
         // a pixel. Where `passes_through` says yes, a sample ray of the set meets the
