@@ -1,7 +1,8 @@
 //! The paper's `P` answered without a leaf's volume where a camera ray passes through its
 //! limit corners' triangle (`RaySet::passes_through`), the leaf's ray subset made only if a
 //! child asks for it, refines exactly as `P` answered from every leaf's volume: the
-//! camera's rays against the same rays with `passes_through` left at its default.
+//! camera's rays against the same rays with `passes_through` left at its default, for
+//! pinhole and orthographic cameras.
 
 mod common;
 
@@ -10,7 +11,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use glam::DVec3;
 use subtrace_fixtures as fx;
 use subtrace_mesh::{BuildOptions, HalfEdgeMesh};
-use subtrace_render::Camera;
+use subtrace_render::{Camera, Projection};
 use subtrace_subdiv::bounds::BoundingVolume;
 use subtrace_subdiv::{
     AdaptiveOptions, AdaptiveRefiner, Creases, RaySet, Scheme, Tessellation, View,
@@ -101,11 +102,25 @@ fn leaves_a_ray_passes_through_refine_as_their_volumes_say() {
             (0u64, Scheme::Loop),
             (1, Scheme::Butterfly),
             (2, Scheme::Loop),
+            (3, Scheme::Loop),
         ] {
-            // Near cameras see part of the mesh only; every third has 2 × 2 samples a pixel.
-            let distance = [1.1, 0.45, 0.7][seed as usize];
+            // Near cameras see part of the mesh only; the third has 2 × 2 samples a pixel,
+            // the fourth is orthographic and sees about half of the mesh's width.
+            let distance = [1.1, 0.45, 0.7, 1.1][seed as usize];
             let mut camera = common::camera_around(&mesh, 10 * k as u64 + seed, distance, 96, 72);
             camera.samples = 1 + u32::from(seed == 2);
+            if seed == 3 {
+                let (lo, hi) = mesh.bounding_box().unwrap();
+                let (c, size) = ((lo + hi) / 2.0, (hi - lo).length());
+                let sight = camera.eye - c;
+                let up = if sight.cross(DVec3::Y).length() > 0.1 * sight.length() {
+                    DVec3::Y
+                } else {
+                    DVec3::X
+                };
+                let projection = Projection::Orthographic { height: 0.5 * size };
+                camera = Camera::new(camera.eye, c, up, projection, 96, 72).unwrap();
+            }
             let yes = AtomicUsize::new(0);
             let with = Cam {
                 camera: &camera,
