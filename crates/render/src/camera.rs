@@ -621,11 +621,8 @@ mod tests {
         // triangle's inside (brute force over the set's pixels), and `restrict` finds rays
         // for the tightest volumes that hold it: the triangle's box, and that box cut by the
         // triangle's own plane (a slab of zero width), with and without more points.
-        let mut state = 0x6a09_e667_f3bc_c908u64;
-        let mut unit = || {
-            state = hash(state);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = subtrace_fixtures::Rng::new(0x6a09_e667_f3bc_c908);
+        let mut unit = || rng.unit();
         let projections = [
             Projection::Pinhole { fov_y_deg: 40.0 },
             Projection::Orthographic { height: 3.0 },

@@ -302,13 +302,8 @@ mod tests {
     fn a_ray_through_a_flat_patch_meets_its_volume() {
         // Flat triangles in axis planes and in a tilted one: their boxes and slabs have no
         // width. Every ray through a point inside meets the volume, from eyes all round.
-        let mut state = 0x243f_6a88_85a3_08d3u64;
-        let mut unit = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = subtrace_fixtures::Rng::new(0x243f_6a88_85a3_08d3);
+        let mut unit = || rng.unit();
         let flat = [
             [
                 DVec3::new(0.1, 0.1, 0.0),

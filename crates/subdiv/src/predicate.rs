@@ -376,54 +376,46 @@ impl<R: RaySet> RaySubsets<R> {
     /// The subset kept for `t`: `Some(None)` where no ray reaches it, `None` if none is
     /// kept.
     fn get(&self, t: u32) -> Option<Option<&R>> {
-        let place = t
-            .checked_sub(self.first)
-            .and_then(|k| self.place.get(k as usize))
-            .filter(|&&p| p != NONE);
-        match place {
-            Some(&p) if p & UNTESTED != 0 => {
+        match self.place_of(t) {
+            Some(p) if p & UNTESTED != 0 => {
                 debug_assert!(false, "the subset of {t} was asked before it was made");
                 None
             }
-            Some(&p) => Some(self.kept[p as usize].as_ref()),
+            Some(p) => Some(self.kept[p as usize].as_ref()),
             None => self.ancestors.get(&t).map(Option::as_ref),
         }
     }
 
-    /// Makes the untested subsets ([`UNTESTED`]) of the parents of `leaves` (which
-    /// ascend, so siblings are adjacent), in parallel, from the rays kept with them: what
-    /// evaluating their volumes would have made.
-    fn make_untested(&mut self, h: &Hierarchy, leaves: &[u32]) {
-        let mut untested = Vec::new();
-        let mut last = None;
-        for &t in leaves {
-            let Some(p) = h.parent(t) else { continue };
-            if last == Some(p) {
-                continue;
-            }
-            last = Some(p);
-            if let Some(k) = p.checked_sub(self.first)
-                && let Some(&place) = self.place.get(k as usize)
-                && place != NONE
-                && place & UNTESTED != 0
-            {
-                untested.push((k, p));
-            }
-        }
-        let (kept, place) = (&self.kept, &self.place);
+    /// `t`'s entry in the table (a place in `kept`, perhaps with [`UNTESTED`]), if it is
+    /// kept there.
+    fn place_of(&self, t: u32) -> Option<u32> {
+        let k = t.checked_sub(self.first)?;
+        self.place.get(k as usize).copied().filter(|&p| p != NONE)
+    }
+
+    /// Makes the untested subsets ([`UNTESTED`]) among those of `parents`, in parallel,
+    /// from the rays kept with them: what evaluating their volumes would have made.
+    fn make_untested(&mut self, h: &Hierarchy, parents: &[u32]) {
+        let untested: Vec<(u32, u32)> = parents
+            .iter()
+            .filter_map(|&p| {
+                let place = self.place_of(p)?;
+                (place & UNTESTED != 0).then_some((p, place & !UNTESTED))
+            })
+            .collect();
+        let kept = &self.kept;
         let made: Vec<Option<R>> = untested
             .par_iter()
-            .map_init(Patch::default, |patch, &(k, p)| {
-                let rays = kept[(place[k as usize] & !UNTESTED) as usize]
+            .map_init(Patch::default, |patch, &(p, at)| {
+                let rays = kept[at as usize]
                     .as_ref()
                     .expect("an untested subset holds its parent's rays");
                 rays.restrict(&leaf_volume_with(h, p, patch))
             })
             .collect();
-        for (&(k, _), sub) in untested.iter().zip(made) {
-            let at = &mut self.place[k as usize];
-            *at &= !UNTESTED;
-            self.kept[*at as usize] = sub;
+        for (&(p, at), sub) in untested.iter().zip(made) {
+            self.place[(p - self.first) as usize] = at;
+            self.kept[at as usize] = sub;
         }
     }
 
@@ -558,19 +550,16 @@ impl<R: RaySet> Predicate<R> {
                 tri.is_leaf() && (!paper || exceeds_angle(h, tri, eye, cos_eps))
             })
             .collect();
-        // Ray subsets of parents left untested, then of parents that were split without
-        // being evaluated.
-        self.rays.make_untested(h, &big);
-        let mut last = None;
+        // The parents' ray subsets: those left untested, then those of parents that were
+        // split without being evaluated (`big` ascends, so siblings are adjacent).
+        let mut parents: Vec<u32> = big.iter().filter_map(|&t| h.parent(t)).collect();
+        parents.dedup();
+        self.rays.make_untested(h, &parents);
         let mut patch = Patch::default();
-        for &t in &big {
-            if let Some(p) = h.parent(t)
-                && last != Some(p)
-            {
-                self.rays.ensure(h, p, &mut patch);
-                last = Some(p);
-            }
+        for &p in &parents {
+            self.rays.ensure(h, p, &mut patch);
         }
+        drop(parents);
         let rays = &self.rays;
         let criterion = &self.criterion;
         // Only the leaves some ray reaches are kept: each one's ray subset, beside it in
@@ -827,17 +816,13 @@ mod tests {
             &untested,
             |_| true,
         );
-        // The children of every parent but every fifth ask, in ascending order.
+        // The children of every parent but every fifth ask.
         let asks = |i: usize| i % 5 != 4;
-        let mut children: Vec<u32> = (0..parents.len())
+        let asked: Vec<u32> = (0..parents.len())
             .filter(|&i| asks(i))
-            .flat_map(|i| {
-                let c = h.tris[parents[i] as usize].child;
-                c..c + 4
-            })
+            .map(|i| parents[i])
             .collect();
-        children.sort_unstable();
-        subsets.make_untested(h, &children);
+        subsets.make_untested(h, &asked);
         for (i, &p) in parents.iter().enumerate() {
             if untested[i] && !asks(i) {
                 let place = subsets.place[(p - subsets.first) as usize];
