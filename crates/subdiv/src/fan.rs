@@ -8,7 +8,7 @@
 
 use glam::DVec3;
 
-use crate::hierarchy::{Hierarchy, Tri, next3, prev3};
+use crate::hierarchy::{Hierarchy, NONE, Tri, next3, prev3};
 use crate::neighbourhood::{EdgeNeighbours, EdgeRings, VertexNeighbours};
 use crate::scheme::VertexNeighbourhood;
 use crate::stencil::ButterflyMasks;
@@ -34,9 +34,12 @@ impl Fan {
     /// if a triangle of the fan does not exist at this level (the fan then holds some of
     /// its triangles and no ring).
     pub fn gather(&mut self, h: &Hierarchy, t: u32, corner: usize) -> bool {
+        self.center = h.tris[t as usize].v[corner];
+        if self.sweep(h, t, corner) {
+            return true;
+        }
         self.ring.clear();
         self.crease.clear();
-        self.center = h.tris[t as usize].v[corner];
         let Some(boundary) = h.walk_fan(t, corner, &mut self.tris) else {
             self.boundary = false;
             return false;
@@ -60,6 +63,36 @@ impl Fan {
             self.crease.push(true);
         }
         true
+    }
+
+    /// The fan of an inside vertex in one counter-clockwise sweep (across each incoming
+    /// edge, from the triangle after `t` round to it), each triangle's record read once for
+    /// its link, its ring vertex and its crease bit: what [`Hierarchy::walk_fan`] and the
+    /// ring's two passes over its triangles make, without reading them again (most fans).
+    /// `false`, with the lists in any state, where it meets an open edge (the boundary, or
+    /// a fan not complete at this level).
+    fn sweep(&mut self, h: &Hierarchy, t: u32, corner: usize) -> bool {
+        self.tris.clear();
+        self.ring.clear();
+        self.crease.clear();
+        let start = h.tris[t as usize].nbr[prev3(corner)];
+        let mut link = start;
+        while link != NONE {
+            let (ct, ci) = (link >> 2, (link & 3) as usize);
+            let tri = &h.tris[ct as usize];
+            self.tris.push((ct, ci as u8));
+            self.ring.push(tri.v[next3(ci)]);
+            self.crease.push(tri.is_crease(ci));
+            link = tri.nbr[prev3(ci)];
+            if link == start {
+                self.boundary = false;
+                return true;
+            }
+            if self.tris.len() > 1 << 16 {
+                return false; // defensive: a broken link would loop forever
+            }
+        }
+        false
     }
 
     /// The neighbourhood description for the masks.
@@ -229,6 +262,20 @@ impl VertexNeighbours<DVec3> for FanVertex<'_> {
     }
 }
 
+/// The ring position after `j` in a ring of `n` (`j < n`), round to 0: `(j + 1) % n`
+/// without the division (the stencils' reads made two for each edge point).
+#[inline]
+pub(crate) fn ring_next(j: usize, n: usize) -> usize {
+    if j + 1 == n { 0 } else { j + 1 }
+}
+
+/// The ring position before `j` in a ring of `n` (`j < n`), round to `n − 1`:
+/// `(j + n − 1) % n` without the division.
+#[inline]
+pub(crate) fn ring_prev(j: usize, n: usize) -> usize {
+    if j == 0 { n - 1 } else { j - 1 }
+}
+
 /// Where a closed ring's fixed order starts: at its smallest rotation, read as a sequence of
 /// level-vertex ids (the position of the smallest id, unless that id appears more than
 /// once). A fan walked from any of its triangles lists a rotation of the same cycle, so
@@ -278,8 +325,8 @@ impl EdgeNeighbours<DVec3> for FanEdge<'_> {
         let open = self.fan.boundary && (self.j == 0 || self.j == n - 1);
         (!open).then(|| {
             (
-                self.h.pos(self.fan.ring[(self.j + 1) % n]),
-                self.h.pos(self.fan.ring[(self.j + n - 1) % n]),
+                self.h.pos(self.fan.ring[ring_next(self.j, n)]),
+                self.h.pos(self.fan.ring[ring_prev(self.j, n)]),
             )
         })
     }
@@ -362,8 +409,8 @@ impl EdgeNeighbours<DVec3> for PatchEdge<'_> {
         let fa = self.fan_a();
         let n = fa.ring.len();
         Some((
-            self.h.pos(fa.ring[(ja + 1) % n]),
-            self.h.pos(fa.ring[(ja + n - 1) % n]),
+            self.h.pos(fa.ring[ring_next(ja, n)]),
+            self.h.pos(fa.ring[ring_prev(ja, n)]),
         ))
     }
 }
@@ -465,6 +512,72 @@ mod tests {
             kinds.iter().all(|&k| k > 100),
             "smooth, boundary, interior crease: {kinds:?}"
         );
+    }
+
+    #[test]
+    fn a_fan_swept_once_is_the_fan_walked_and_then_read_for_its_ring() {
+        // Every corner of every triangle of hierarchies of mixed levels, smooth, open and
+        // creased (inside, boundary and incomplete fans): the one-sweep gather against the
+        // walk and the ring and crease bits read from its triangles after.
+        // The bipyramid's apexes have valence 18.
+        let soups: [(fx::Soup, f64); 4] = [
+            (fx::perturbed(fx::icosphere(1), 7, 0.1), 180.0),
+            (fx::perturbed(fx::grid(5, 4), 2, 0.1), 180.0),
+            (fx::perturbed(fx::cube(), 3, 0.02), 40.0),
+            (fx::perturbed(fx::bipyramid(18), 5, 0.05), 180.0),
+        ];
+        let mut fan = Fan::default();
+        let mut walk = Vec::new();
+        let mut large = 0usize;
+        let mut kinds = [0usize; 4];
+        for (i, (soup, angle)) in soups.iter().enumerate() {
+            for seed in 0..3 {
+                let creases = |m: &_| Creases::by_dihedral_angle(m, *angle);
+                let r = randomly_split_refiner_with(soup, creases, 60, seed + 10 * i as u64);
+                let h = r.hierarchy();
+                for t in 0..h.num_tris() as u32 {
+                    for c in 0..3 {
+                        let complete = fan.gather(h, t, c);
+                        let walked = h.walk_fan(t, c, &mut walk);
+                        assert_eq!(complete, walked.is_some(), "triangle {t} corner {c}");
+                        let Some(boundary) = walked else {
+                            kinds[0] += 1;
+                            continue;
+                        };
+                        let tri = |ct: u32| &h.tris[ct as usize];
+                        let mut ring: Vec<u32> = walk
+                            .iter()
+                            .map(|&(ct, ci)| tri(ct).v[next3(usize::from(ci))])
+                            .collect();
+                        let mut crease: Vec<bool> = walk
+                            .iter()
+                            .map(|&(ct, ci)| tri(ct).is_crease(usize::from(ci)))
+                            .collect();
+                        if boundary {
+                            let &(ct, ci) = walk.last().unwrap();
+                            ring.push(tri(ct).v[prev3(usize::from(ci))]);
+                            crease.push(true);
+                        }
+                        assert_eq!(fan.center, tri(t).v[c]);
+                        assert_eq!(fan.tris, walk, "triangle {t} corner {c}");
+                        assert_eq!(fan.ring, ring, "triangle {t} corner {c}");
+                        assert_eq!(fan.crease, crease, "triangle {t} corner {c}");
+                        assert_eq!(fan.boundary, boundary, "triangle {t} corner {c}");
+                        large += usize::from(walk.len() > 12);
+                        kinds[match (boundary, crease.iter().any(|&b| b)) {
+                            (true, _) => 2,
+                            (false, true) => 3,
+                            (false, false) => 1,
+                        }] += 1;
+                    }
+                }
+            }
+        }
+        assert!(
+            kinds.iter().all(|&k| k > 100),
+            "incomplete, smooth inside, boundary or creased inside: {kinds:?}"
+        );
+        assert!(large > 10, "{large} fans of valence above 12");
     }
 
     #[test]

@@ -7,7 +7,7 @@ use glam::DVec3;
 use subtrace_mesh::HalfEdgeMesh;
 
 use crate::attribute::Attribute;
-use crate::fan::{Fan, FanEdge, FanVertex};
+use crate::fan::{Fan, FanEdge, FanVertex, ring_next, ring_prev};
 use crate::hierarchy::{Hierarchy, Sides, Tri, map3};
 use crate::level::Level;
 use crate::neighbourhood::RingValues;
@@ -134,8 +134,8 @@ impl NextLevel {
             let len = if boundary {
                 4
             } else {
-                ring[4] = edge(fa, (ja + fa.ring.len() - 1) % fa.ring.len());
-                ring[5] = edge(fb, (jb + 1) % fb.ring.len());
+                ring[4] = edge(fa, ring_prev(ja, fa.ring.len()));
+                ring[5] = edge(fb, ring_next(jb, fb.ring.len()));
                 6
             };
             let creases: &[usize] = if tri.is_crease(j) { &[0, 3] } else { &[] };

@@ -15,7 +15,7 @@ use rayon::prelude::*;
 use rustc_hash::FxHashMap;
 
 use crate::bounds::{BoundingVolume, patch_volume};
-use crate::fan::Patch;
+use crate::fan::{Patch, ring_next};
 use crate::hierarchy::{Hierarchy, NONE, Tri, map3};
 use crate::image_error::{
     Criterion, ErrorCriterion, NormalCone, geometric_bound, midpoint_normal_error,
@@ -297,7 +297,7 @@ pub(crate) fn faces_away(
         let n = fan.ring.len();
         let faces = if fan.boundary { n.saturating_sub(1) } else { n };
         for j in 0..faces {
-            let (a, b) = (h.pos(fan.ring[j]), h.pos(fan.ring[(j + 1) % n]));
+            let (a, b) = (h.pos(fan.ring[j]), h.pos(fan.ring[ring_next(j, n)]));
             match (a - c).cross(b - c).try_normalize() {
                 Some(f) => normals.push(f),
                 None => return false,
