@@ -486,25 +486,56 @@ impl Refining {
     }
 }
 
-/// The world of a scene: its environment and lights, and one mesh per object.
-fn world_of(scene: &Scene, tessellations: &[Tessellation], plans: &[Plan]) -> World {
+/// The world of a scene: its environment and lights, and one mesh per object; and the
+/// subdivided objects' tessellations if `keep` (for `--save-tessellation`). Otherwise the
+/// world takes their lists instead of copying them.
+fn world_of(
+    scene: &Scene,
+    tessellations: Vec<Tessellation>,
+    plans: &[Plan],
+    keep: bool,
+) -> (World, Vec<Tessellation>) {
     let cfg = &scene.config;
-    World {
+    let mesh = |i: usize, t: &Tessellation, plan: &Plan| match plan {
+        Plan::Plain => RenderMesh::plain(&t.positions, &t.triangles, i),
+        _ => RenderMesh::from_tessellation(t, i),
+    };
+    let (meshes, kept) = if keep {
+        let meshes = tessellations
+            .iter()
+            .zip(plans)
+            .enumerate()
+            .map(|(i, (t, plan))| mesh(i, t, plan))
+            .collect();
+        // Plain objects are not subdivided: only subdivided tessellations are kept.
+        let kept = tessellations
+            .into_iter()
+            .zip(plans)
+            .filter(|(_, p)| **p != Plan::Plain)
+            .map(|(t, _)| t)
+            .collect();
+        (meshes, kept)
+    } else {
+        let meshes = tessellations
+            .into_iter()
+            .zip(plans)
+            .enumerate()
+            .map(|(i, (t, plan))| match plan {
+                Plan::Plain => mesh(i, &t, plan),
+                _ => RenderMesh::from_owned_tessellation(t, i),
+            })
+            .collect();
+        (meshes, Vec::new())
+    };
+    let world = World {
         ambient: cfg.environment.ambient,
         background: cfg.environment.background,
         max_depth: cfg.environment.max_depth,
         materials: cfg.objects.iter().map(|o| o.material.material()).collect(),
         lights: scene.lights(),
-        meshes: tessellations
-            .iter()
-            .zip(plans)
-            .enumerate()
-            .map(|(i, (t, plan))| match plan {
-                Plan::Plain => RenderMesh::plain(&t.positions, &t.triangles, i),
-                _ => RenderMesh::from_tessellation(t, i),
-            })
-            .collect(),
-    }
+        meshes,
+    };
+    (world, kept)
 }
 
 /// Step 4: the BVH over the world and the traced frame; and whether the BVH is the quick
@@ -680,20 +711,9 @@ pub fn run_with(
         mut times,
         visibility,
     } = subdivide_scene(scene, progress)?;
-    let world = world_of(scene, &tessellations, &plans);
-    // Plain objects are not subdivided: only subdivided tessellations are kept, and only
-    // if asked for (the world holds its own f32 copy of every triangle).
-    let tessellations: Vec<Tessellation> = if keep_tessellations {
-        tessellations
-            .into_iter()
-            .zip(&plans)
-            .filter(|(_, p)| **p != Plan::Plain)
-            .map(|(t, _)| t)
-            .collect()
-    } else {
-        drop(tessellations);
-        Vec::new()
-    };
+    // The tessellations are kept only if asked for: the world holds its own f32 copy of
+    // every position.
+    let (world, tessellations) = world_of(scene, tessellations, &plans, keep_tessellations);
     let (film, quick_tree) = trace(world, &camera, &mut times, progress);
     let covered = film.pixels.iter().filter(|p| p.mesh.is_some()).count();
     let triangles: usize = objects.iter().map(|o| o.triangles).sum();
