@@ -109,12 +109,14 @@ impl Tessellation {
         // Each chunk of leaves counts its triangles, then writes them in place into lists
         // allocated zeroed (their pages are touched as they are written): no list per
         // chunk to be copied.
-        let lens: Vec<usize> = h
+        // The count also notes each leaf's edges with a hanging vertex, so that the writing
+        // reads the neighbours again only across those (most leaves have none).
+        let (lens, hanging): (Vec<usize>, Vec<Vec<u8>>) = h
             .tris
             .par_chunks(CHUNK)
             .enumerate()
             .map(|(k, tris)| triangles_made(h, k * CHUNK, tris))
-            .collect();
+            .unzip();
         let total = lens.iter().sum();
         out.triangles = vec![[0; 3]; total];
         out.levels = vec![0; total];
@@ -143,9 +145,10 @@ impl Tessellation {
         h.tris
             .par_chunks(CHUNK)
             .zip(parts)
+            .zip(hanging)
             .enumerate()
-            .for_each(|(k, (tris, mut part))| {
-                triangulate(h, positions_of, k * CHUNK, tris, &mut part);
+            .for_each(|(k, ((tris, mut part), hanging))| {
+                triangulate(h, positions_of, k * CHUNK, tris, &hanging, &mut part);
                 assert_eq!(part.written, part.triangles.len(), "the triangles counted");
             });
         if h.scheme == Scheme::Butterfly {
@@ -242,23 +245,41 @@ fn side_normal_indices(h: &Hierarchy, t: &mut Tessellation) -> Vec<[u32; 3]> {
 }
 
 /// How many triangles the leaves among `tris` (triangles `first..` of `h`) make: one each,
-/// and one more for each hanging vertex on their edges.
-fn triangles_made(h: &Hierarchy, first: usize, tris: &[Tri]) -> usize {
+/// and one more for each hanging vertex on their edges; and per triangle of `tris`, the
+/// edges (bit `j` for edge `j`) with a hanging vertex (0 for a triangle that is no leaf).
+fn triangles_made(h: &Hierarchy, first: usize, tris: &[Tri]) -> (usize, Vec<u8>) {
     let mut made = 0;
-    for (i, tri) in tris.iter().enumerate() {
-        if tri.is_leaf() {
+    let hanging = tris
+        .iter()
+        .enumerate()
+        .map(|(i, tri)| {
+            if !tri.is_leaf() {
+                return 0;
+            }
             let t = (first + i) as u32;
-            made += 1 + (0..3).filter(|&j| h.has_shared_midpoint(t, j)).count();
-        }
-    }
-    made
+            let bits = (0..3)
+                .filter(|&j| h.has_shared_midpoint(t, j))
+                .fold(0u8, |b, j| b | 1 << j);
+            made += 1 + bits.count_ones() as usize;
+            bits
+        })
+        .collect();
+    (made, hanging)
 }
 
 /// The triangles of the leaves among `tris` (triangles `first..` of `h`), through the
 /// hanging vertices on their edges (1: 2 triangles, 2: 3, 3: 4), in vertex ids, written to
-/// `out` with their leaves' levels, base triangles and ids (`positions`: the identities').
-fn triangulate(h: &Hierarchy, positions: &[DVec3], first: usize, tris: &[Tri], out: &mut Part) {
-    for (i, tri) in tris.iter().enumerate() {
+/// `out` with their leaves' levels, base triangles and ids (`positions`: the identities';
+/// `hanging`: each triangle's edges with a hanging vertex, from [`triangles_made`]).
+fn triangulate(
+    h: &Hierarchy,
+    positions: &[DVec3],
+    first: usize,
+    tris: &[Tri],
+    hanging: &[u8],
+    out: &mut Part,
+) {
+    for (i, (tri, &bits)) in tris.iter().zip(hanging).enumerate() {
         if !tri.is_leaf() {
             continue;
         }
@@ -267,7 +288,14 @@ fn triangulate(h: &Hierarchy, positions: &[DVec3], first: usize, tris: &[Tri], o
         let mut push = |corners: [u32; 3]| out.push(corners, level, base, t);
         let vertex = |lv: u32| h.level_vertices[lv as usize].vertex;
         let c = map3(tri.v, vertex);
-        let m: [Option<u32>; 3] = map3([0, 1, 2], |j| h.shared_midpoint(t, j).map(vertex));
+        if bits == 0 {
+            push(c);
+            continue;
+        }
+        let m: [Option<u32>; 3] = map3([0, 1, 2], |j| {
+            let midpoint = (bits & 1 << j != 0).then(|| h.shared_midpoint(t, j));
+            midpoint.flatten().map(vertex)
+        });
         let p = |v: u32| positions[v as usize];
         match m.iter().filter(|x| x.is_some()).count() {
             0 => push(c),
