@@ -3,7 +3,7 @@
 
 use glam::{DVec3, Vec3};
 use subtrace_subdiv::bounds::BoundingVolume;
-use subtrace_subdiv::view::{EXACT_TEST_MAX_PIXELS, Rect, restrict_rect};
+use subtrace_subdiv::view::{EXACT_TEST_MAX_PIXELS, Rect, pixel_span, restrict_rect};
 
 use crate::occlusion::DepthBounds;
 use subtrace_subdiv::{RaySet, View};
@@ -277,22 +277,11 @@ impl RaySet for SampleRect<'_> {
         // The pixels of this set whose samples can lie in the triangle's box: with one
         // sample a pixel, those whose centres do (often none: most such triangles are about
         // a pixel wide).
-        let r = self.rect;
-        let shift = if cam.samples <= 1 { 0.5 } else { 0.0 };
-        let span = |lo: f64, hi: f64, from: u32, to: u32| {
-            let lo = if shift > 0.0 {
-                (lo - shift).ceil()
-            } else {
-                lo.floor()
-            };
-            let (lo, hi) = (
-                lo.max(f64::from(from)),
-                ((hi - shift).floor() + 1.0).min(f64::from(to)),
-            );
-            (lo < hi).then_some((lo as u32, hi as u32))
-        };
-        let (Some((x0, x1)), Some((y0, y1))) = (span(lx, hx, r.x0, r.x1), span(ly, hy, r.y0, r.y1))
-        else {
+        let (r, centres) = (self.rect, cam.samples <= 1);
+        let (Some((x0, x1)), Some((y0, y1))) = (
+            pixel_span(lx, hx, r.x0, r.x1, centres),
+            pixel_span(ly, hy, r.y0, r.y1, centres),
+        ) else {
             return false;
         };
         // Each edge's side of a sample `(x, y)` as `u x + v y + w`, positive inside (the sign

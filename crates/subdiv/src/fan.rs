@@ -450,57 +450,69 @@ mod tests {
     use subtrace_fixtures as fx;
 
     use super::*;
-    use crate::Creases;
     use crate::adaptive::randomly_split_refiner_with;
     use crate::scheme::{Scheme, VertexKind};
     use crate::stencil;
+    use crate::{AdaptiveRefiner, Creases};
+
+    /// Smooth, open and creased meshes, each with the dihedral angle above which its edges
+    /// are creases.
+    fn mixed_soups() -> Vec<(fx::Soup, f64)> {
+        vec![
+            (fx::perturbed(fx::icosphere(1), 7, 0.1), 180.0),
+            (fx::perturbed(fx::grid(5, 4), 2, 0.1), 180.0),
+            (fx::perturbed(fx::cube(), 3, 0.02), 40.0),
+        ]
+    }
+
+    /// Hierarchies of mixed levels: three of 60 random splits (with their closures) of each
+    /// of `soups`.
+    fn mixed_hierarchies(soups: &[(fx::Soup, f64)]) -> impl Iterator<Item = AdaptiveRefiner> {
+        soups.iter().enumerate().flat_map(|(i, (soup, angle))| {
+            (0..3).map(move |seed| {
+                let creases = |m: &_| Creases::by_dihedral_angle(m, *angle);
+                randomly_split_refiner_with(soup, creases, 60, seed + 10 * i as u64)
+            })
+        })
+    }
 
     #[test]
     fn a_vertex_point_is_the_same_to_the_bit_from_every_fan_of_its_vertex() {
         // Every complete fan of every corner of hierarchies of mixed levels (smooth, open,
         // and with tagged creases), walked from each triangle around it: one vertex point.
-        let soups: [(fx::Soup, f64); 3] = [
-            (fx::perturbed(fx::icosphere(1), 7, 0.1), 180.0),
-            (fx::perturbed(fx::grid(5, 4), 2, 0.1), 180.0),
-            (fx::perturbed(fx::cube(), 3, 0.02), 40.0),
-        ];
         let mut fan = Fan::default();
         let mut scratch = Vec::new();
         let (mut walks, mut starts_differ) = (0usize, 0usize);
         let mut kinds = [0usize; 3];
-        for (i, (soup, angle)) in soups.iter().enumerate() {
-            for seed in 0..3 {
-                let creases = |m: &_| Creases::by_dihedral_angle(m, *angle);
-                let r = randomly_split_refiner_with(soup, creases, 60, seed + 10 * i as u64);
-                let h = r.hierarchy();
-                let mut first: HashMap<u32, (DVec3, u32)> = HashMap::new();
-                for t in 0..h.num_tris() as u32 {
-                    for c in 0..3 {
-                        if !fan.gather(h, t, c) {
-                            continue;
-                        }
-                        let p = stencil::vertex_point(
-                            Scheme::Loop,
-                            &FanVertex { h, fan: &fan },
-                            &mut scratch,
-                        );
-                        let lead = fan.ring[0];
-                        let (want, lead0) = *first.entry(fan.center).or_insert((p, lead));
-                        assert_eq!(
-                            p.to_array().map(f64::to_bits),
-                            want.to_array().map(f64::to_bits),
-                            "level vertex {} from triangle {t}",
-                            fan.center
-                        );
-                        walks += 1;
-                        starts_differ += usize::from(lead != lead0);
-                        let d = fan.neighbourhood(h.sharp_boundary_corners);
-                        kinds[match (d.boundary, d.kind) {
-                            (true, _) => 1,
-                            (false, VertexKind::Crease { .. }) => 2,
-                            _ => 0,
-                        }] += 1;
+        for r in mixed_hierarchies(&mixed_soups()) {
+            let h = r.hierarchy();
+            let mut first: HashMap<u32, (DVec3, u32)> = HashMap::new();
+            for t in 0..h.num_tris() as u32 {
+                for c in 0..3 {
+                    if !fan.gather(h, t, c) {
+                        continue;
                     }
+                    let p = stencil::vertex_point(
+                        Scheme::Loop,
+                        &FanVertex { h, fan: &fan },
+                        &mut scratch,
+                    );
+                    let lead = fan.ring[0];
+                    let (want, lead0) = *first.entry(fan.center).or_insert((p, lead));
+                    assert_eq!(
+                        p.to_array().map(f64::to_bits),
+                        want.to_array().map(f64::to_bits),
+                        "level vertex {} from triangle {t}",
+                        fan.center
+                    );
+                    walks += 1;
+                    starts_differ += usize::from(lead != lead0);
+                    let d = fan.neighbourhood(h.sharp_boundary_corners);
+                    kinds[match (d.boundary, d.kind) {
+                        (true, _) => 1,
+                        (false, VertexKind::Crease { .. }) => 2,
+                        _ => 0,
+                    }] += 1;
                 }
             }
         }
@@ -520,56 +532,48 @@ mod tests {
         // creased (inside, boundary and incomplete fans): the one-sweep gather against the
         // walk and the ring and crease bits read from its triangles after.
         // The bipyramid's apexes have valence 18.
-        let soups: [(fx::Soup, f64); 4] = [
-            (fx::perturbed(fx::icosphere(1), 7, 0.1), 180.0),
-            (fx::perturbed(fx::grid(5, 4), 2, 0.1), 180.0),
-            (fx::perturbed(fx::cube(), 3, 0.02), 40.0),
-            (fx::perturbed(fx::bipyramid(18), 5, 0.05), 180.0),
-        ];
+        let mut soups = mixed_soups();
+        soups.push((fx::perturbed(fx::bipyramid(18), 5, 0.05), 180.0));
         let mut fan = Fan::default();
         let mut walk = Vec::new();
         let mut large = 0usize;
         let mut kinds = [0usize; 4];
-        for (i, (soup, angle)) in soups.iter().enumerate() {
-            for seed in 0..3 {
-                let creases = |m: &_| Creases::by_dihedral_angle(m, *angle);
-                let r = randomly_split_refiner_with(soup, creases, 60, seed + 10 * i as u64);
-                let h = r.hierarchy();
-                for t in 0..h.num_tris() as u32 {
-                    for c in 0..3 {
-                        let complete = fan.gather(h, t, c);
-                        let walked = h.walk_fan(t, c, &mut walk);
-                        assert_eq!(complete, walked.is_some(), "triangle {t} corner {c}");
-                        let Some(boundary) = walked else {
-                            kinds[0] += 1;
-                            continue;
-                        };
-                        let tri = |ct: u32| &h.tris[ct as usize];
-                        let mut ring: Vec<u32> = walk
-                            .iter()
-                            .map(|&(ct, ci)| tri(ct).v[next3(usize::from(ci))])
-                            .collect();
-                        let mut crease: Vec<bool> = walk
-                            .iter()
-                            .map(|&(ct, ci)| tri(ct).is_crease(usize::from(ci)))
-                            .collect();
-                        if boundary {
-                            let &(ct, ci) = walk.last().unwrap();
-                            ring.push(tri(ct).v[prev3(usize::from(ci))]);
-                            crease.push(true);
-                        }
-                        assert_eq!(fan.center, tri(t).v[c]);
-                        assert_eq!(fan.tris, walk, "triangle {t} corner {c}");
-                        assert_eq!(fan.ring, ring, "triangle {t} corner {c}");
-                        assert_eq!(fan.crease, crease, "triangle {t} corner {c}");
-                        assert_eq!(fan.boundary, boundary, "triangle {t} corner {c}");
-                        large += usize::from(walk.len() > 12);
-                        kinds[match (boundary, crease.iter().any(|&b| b)) {
-                            (true, _) => 2,
-                            (false, true) => 3,
-                            (false, false) => 1,
-                        }] += 1;
+        for r in mixed_hierarchies(&soups) {
+            let h = r.hierarchy();
+            for t in 0..h.num_tris() as u32 {
+                for c in 0..3 {
+                    let complete = fan.gather(h, t, c);
+                    let walked = h.walk_fan(t, c, &mut walk);
+                    assert_eq!(complete, walked.is_some(), "triangle {t} corner {c}");
+                    let Some(boundary) = walked else {
+                        kinds[0] += 1;
+                        continue;
+                    };
+                    let tri = |ct: u32| &h.tris[ct as usize];
+                    let mut ring: Vec<u32> = walk
+                        .iter()
+                        .map(|&(ct, ci)| tri(ct).v[next3(usize::from(ci))])
+                        .collect();
+                    let mut crease: Vec<bool> = walk
+                        .iter()
+                        .map(|&(ct, ci)| tri(ct).is_crease(usize::from(ci)))
+                        .collect();
+                    if boundary {
+                        let &(ct, ci) = walk.last().unwrap();
+                        ring.push(tri(ct).v[prev3(usize::from(ci))]);
+                        crease.push(true);
                     }
+                    assert_eq!(fan.center, tri(t).v[c]);
+                    assert_eq!(fan.tris, walk, "triangle {t} corner {c}");
+                    assert_eq!(fan.ring, ring, "triangle {t} corner {c}");
+                    assert_eq!(fan.crease, crease, "triangle {t} corner {c}");
+                    assert_eq!(fan.boundary, boundary, "triangle {t} corner {c}");
+                    large += usize::from(walk.len() > 12);
+                    kinds[match (boundary, crease.iter().any(|&b| b)) {
+                        (true, _) => 2,
+                        (false, true) => 3,
+                        (false, false) => 1,
+                    }] += 1;
                 }
             }
         }

@@ -288,13 +288,11 @@ fn triangulate(
         let mut push = |corners: [u32; 3]| out.push(corners, level, base, t);
         let vertex = |lv: u32| h.level_vertices[lv as usize].vertex;
         let c = map3(tri.v, vertex);
-        if bits == 0 {
-            push(c);
-            continue;
-        }
         let m: [Option<u32>; 3] = map3([0, 1, 2], |j| {
-            let midpoint = (bits & 1 << j != 0).then(|| h.shared_midpoint(t, j));
-            midpoint.flatten().map(vertex)
+            if bits & 1 << j == 0 {
+                return None;
+            }
+            h.shared_midpoint(t, j).map(vertex)
         });
         let p = |v: u32| positions[v as usize];
         match m.iter().filter(|x| x.is_some()).count() {

@@ -2,9 +2,9 @@
 //! frame's rays as a set that answers "does any ray of this set hit this volume" and hands
 //! a child the subset that hits its volume, so refinement costs about rays × depth, not
 //! rays × triangles (and, where it can tell, "does a ray of this set pass through this
-//! triangle", which spares the paper's `P` a volume). The renderer's cameras implement [`View`] (with [`restrict_rect`] for
-//! their pixel rectangles); [`EverythingView`] and [`AllRays`] are simple ones for tests
-//! and tools.
+//! triangle", which spares the paper's `P` a volume). The renderer's cameras implement
+//! [`View`] (with [`restrict_rect`] and [`pixel_span`] for their pixel rectangles);
+//! [`EverythingView`] and [`AllRays`] are simple ones for tests and tools.
 
 use glam::DVec3;
 
@@ -132,6 +132,20 @@ impl Rect {
     }
 }
 
+/// The pixels `first..last` of `from..to`, along one axis of the image, whose rays can pass
+/// through the interval `[lo, hi]` of continuous pixel coordinates: with `centres`, those
+/// whose centres (`i + 0.5`) lie in it; otherwise every pixel `[i, i + 1)` that meets it.
+/// `None` if there is none.
+pub fn pixel_span(lo: f64, hi: f64, from: u32, to: u32, centres: bool) -> Option<(u32, u32)> {
+    let (first, last) = if centres {
+        ((lo - 0.5).ceil(), (hi - 0.5).floor() + 1.0)
+    } else {
+        (lo.floor(), hi.floor() + 1.0)
+    };
+    let (first, last) = (first.max(f64::from(from)), last.min(f64::from(to)));
+    (first < last).then_some((first as u32, last as u32))
+}
+
 /// The part of `rect` whose rays can hit `volume`, for a camera looking along `forward`
 /// from `eye` that projects points to continuous pixel coordinates with `project`. With
 /// `centres`, a pixel's rays pass through its centre (`i + 0.5`); otherwise anywhere in
@@ -165,22 +179,9 @@ pub fn restrict_rect(
             };
             (lx, ly, hx, hy) = (lx.min(x), ly.min(y), hx.max(x), hy.max(y));
         }
-        let shift = if centres { 0.5 } else { 0.0 };
-        let clamp = |t: f64, lo: u32, hi: u32| t.clamp(f64::from(lo), f64::from(hi)) as u32;
-        let first = |t: f64| {
-            if centres {
-                (t - shift).ceil()
-            } else {
-                t.floor()
-            }
-        };
-        r.x0 = clamp(first(lx), rect.x0, rect.x1);
-        r.x1 = clamp((hx - shift).floor() + 1.0, rect.x0, rect.x1);
-        r.y0 = clamp(first(ly), rect.y0, rect.y1);
-        r.y1 = clamp((hy - shift).floor() + 1.0, rect.y0, rect.y1);
-        if r.x0 >= r.x1 || r.y0 >= r.y1 {
-            return None;
-        }
+        let (x0, x1) = pixel_span(lx, hx, rect.x0, rect.x1, centres)?;
+        let (y0, y1) = pixel_span(ly, hy, rect.y0, rect.y1, centres)?;
+        r = Rect { x0, y0, x1, y1 };
     }
     if r.len() > EXACT_TEST_MAX_PIXELS as usize {
         return Some(r);
@@ -195,4 +196,25 @@ pub fn restrict_rect(
     let hit = hits(cx, cy)
         || (r.y0..r.y1).any(|y| (r.x0..r.x1).any(|x| (x, y) != (cx, cy) && hits(x, y)));
     hit.then_some(r)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_pixel_span_holds_the_pixels_whose_rays_can_cross_the_interval() {
+        // Centres 1.5, 2.5 and 3.5 lie in [1.4, 3.6]; pixels 1 to 3 meet it.
+        assert_eq!(pixel_span(1.4, 3.6, 0, 10, true), Some((1, 4)));
+        assert_eq!(pixel_span(1.4, 3.6, 0, 10, false), Some((1, 4)));
+        // No centre in [1.6, 2.4], though pixels 1 and 2 meet it.
+        assert_eq!(pixel_span(1.6, 2.4, 0, 10, true), None);
+        assert_eq!(pixel_span(1.6, 2.4, 0, 10, false), Some((1, 3)));
+        // A centre on an end counts.
+        assert_eq!(pixel_span(2.5, 2.5, 0, 10, true), Some((2, 3)));
+        // Clipped to `from..to`, and empty outside it.
+        assert_eq!(pixel_span(-3.0, 20.0, 2, 8, false), Some((2, 8)));
+        assert_eq!(pixel_span(8.2, 9.0, 2, 8, false), None);
+        assert_eq!(pixel_span(-5.0, 1.9, 2, 8, true), None);
+    }
 }
