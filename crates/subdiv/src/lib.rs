@@ -29,6 +29,7 @@
 //! | [`image_error`] | the error criterion of `P`: geometric, shading and terminator bounds |
 //! | `local_area` (private) | `D(t)` and the existence rule's recursive closure |
 //! | `split` (private) | the split of one leaf |
+//! | `recent_points` (private) | the points a task of splits made ahead made, recalled for its later leaves |
 //! | `split_run` (private) | the splits of a run of leaves prepared ahead, at once: ids in one serial pass, records in parallel |
 //! | [`adaptive`] | [`AdaptiveRefiner`]: the passes, their options and statistics |
 //! | [`enclosure`] | [`Enclosure`]: the leaves' tessellation and the volumes that hold whatever later passes make of them |
@@ -66,6 +67,7 @@ pub mod limit;
 mod local_area;
 pub mod neighbourhood;
 pub mod predicate;
+mod recent_points;
 pub mod scheme;
 mod split;
 mod split_run;

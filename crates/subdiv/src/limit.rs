@@ -11,6 +11,7 @@ use crate::fan::{Fan, FanEdge, FanVertex, ring_next, ring_prev};
 use crate::hierarchy::{Hierarchy, Sides, Tri, map3};
 use crate::level::Level;
 use crate::neighbourhood::RingValues;
+use crate::recent_points::{Forget, Recall};
 use crate::scheme::{Scheme, VertexNeighbourhood};
 use crate::star::{SmoothVertex, Star, StarVertex};
 use crate::stencil;
@@ -93,27 +94,50 @@ impl NextLevel {
         made: [Option<DVec3>; 3],
         scratch: &mut Vec<DVec3>,
     ) -> Self {
+        Self::of_recalling(h, tri, fans, need, made, &mut Forget, scratch)
+    }
+
+    /// [`NextLevel::of`], reading the vertex and edge points it needs from `recent` where
+    /// they are held (made by other splits: the same values) and keeping there those it
+    /// makes. Generic, so that [`Forget`] costs nothing.
+    pub(crate) fn of_recalling(
+        h: &Hierarchy,
+        tri: &Tri,
+        fans: &[Fan; 3],
+        need: [bool; 3],
+        made: [Option<DVec3>; 3],
+        recent: &mut impl Recall,
+        scratch: &mut Vec<DVec3>,
+    ) -> Self {
         let mut out = NextLevel::default();
         for (i, fan) in fans.iter().enumerate() {
             // A corner whose finer vertex a neighbour's split made has its vertex point: the
             // one this fan would make, to the bit (the ring is summed in its fixed order).
-            out.corners[i] = match h.up(tri.v[i]) {
+            let lv = tri.v[i];
+            out.corners[i] = match h.up(lv) {
                 Some(up) => h.pos(up),
-                None => stencil::vertex_point(Scheme::Loop, &FanVertex { h, fan }, scratch),
+                None => recent.corner(lv).unwrap_or_else(|| {
+                    let p = stencil::vertex_point(Scheme::Loop, &FanVertex { h, fan }, scratch);
+                    recent.keep_corner(lv, p);
+                    p
+                }),
             };
         }
+        // The edge point of the edge from `fan`'s centre to its ring neighbour `j`.
+        let mut edge = |fan: &Fan, j: usize| {
+            let (a, b) = (fan.center, fan.ring[j]);
+            recent.edge(a, b).unwrap_or_else(|| {
+                let p = stencil::loop_edge_point(&FanEdge { h, fan, j });
+                recent.keep_edge(a, b, p);
+                p
+            })
+        };
         let ring_pos = |j: usize| {
             let (fa, b) = (&fans[j], tri.v[(j + 1) % 3]);
             fa.position_of(b).expect("b in a's ring")
         };
         out.edges = map3([0, 1, 2], |j| {
-            made[j].unwrap_or_else(|| {
-                stencil::loop_edge_point(&FanEdge {
-                    h,
-                    fan: &fans[j],
-                    j: ring_pos(j),
-                })
-            })
+            made[j].unwrap_or_else(|| edge(&fans[j], ring_pos(j)))
         });
         for j in (0..3).filter(|&j| need[j]) {
             let (fa, fb) = (&fans[j], &fans[(j + 1) % 3]);
@@ -121,7 +145,6 @@ impl NextLevel {
                 ring_pos(j),
                 fb.position_of(tri.v[j]).expect("a in b's ring"),
             );
-            let edge = |fan: &Fan, j: usize| stencil::loop_edge_point(&FanEdge { h, fan, j });
             let mut ring = [
                 out.corners[(j + 1) % 3],
                 out.edges[(j + 1) % 3],

@@ -11,6 +11,7 @@ use rustc_hash::FxHashMap;
 use crate::fan::{FanVertex, Patch, PatchEdge};
 use crate::hierarchy::{Hierarchy, LevelVertex, NONE, Sides, Tri, Vertex, map3};
 use crate::limit::NextLevel;
+use crate::recent_points::RecentPoints;
 use crate::scheme::Scheme;
 use crate::stencil;
 
@@ -83,6 +84,10 @@ impl Growth {
                 if !tri.is_leaf() || !s.patch.gather(h, u) {
                     return None;
                 }
+                // The points made ahead are made from the hierarchy before the chunk's
+                // splits: those a leaf before it in the chunk made are recalled from the
+                // task's recent points instead (a task's leaves come in the chunk's order).
+                s.recent.get_or_insert_with(Box::default);
                 // An edge point is made here unless a neighbour split before (`shared`) or
                 // earlier in the chunk makes it.
                 let shared = map3([0, 1, 2], |j| h.shared_midpoint(u, j));
@@ -125,6 +130,10 @@ pub(crate) struct Splitter {
     /// The corner fans of the leaf to split, and the butterfly masks made so far.
     pub(crate) patch: Patch,
     scratch: Vec<DVec3>,
+    /// Where [`Splitter::points`] recalls and keeps the Loop points it makes, if anywhere
+    /// (the points made ahead: the serial splits read those made before from the
+    /// hierarchy).
+    recent: Option<Box<RecentPoints>>,
 }
 
 impl Splitter {
@@ -158,7 +167,13 @@ impl Splitter {
         made: [Option<DVec3>; 3],
     ) -> NextLevel {
         match h.scheme {
-            Scheme::Loop => NextLevel::of(h, tri, &self.patch.fans, need, made, &mut self.scratch),
+            Scheme::Loop => {
+                let (fans, scratch) = (&self.patch.fans, &mut self.scratch);
+                match self.recent.as_deref_mut() {
+                    Some(r) => NextLevel::of_recalling(h, tri, fans, need, made, r, scratch),
+                    None => NextLevel::of(h, tri, fans, need, made, scratch),
+                }
+            }
             Scheme::Butterfly => {
                 let mut out = NextLevel::default();
                 for (i, fan) in self.patch.fans.iter().enumerate() {
