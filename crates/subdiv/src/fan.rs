@@ -451,6 +451,7 @@ mod tests {
 
     use super::*;
     use crate::adaptive::randomly_split_refiner_with;
+    use crate::hierarchy::map3;
     use crate::scheme::{Scheme, VertexKind};
     use crate::stencil;
     use crate::{AdaptiveRefiner, Creases};
@@ -582,6 +583,67 @@ mod tests {
             "incomplete, smooth inside, boundary or creased inside: {kinds:?}"
         );
         assert!(large > 10, "{large} fans of valence above 12");
+    }
+
+    #[test]
+    fn points_from_the_neighbours_are_those_from_the_fans() {
+        // Every triangle with complete fans of hierarchies of mixed levels, smooth, open and
+        // creased, with the edge points its split would read from split neighbours and
+        // with none: where `NextLevel::of_neighbours` gives the points (its corners' finer
+        // vertices existing, or their vertex points recalled), they are those
+        // `NextLevel::of` makes from the fans, to the bit; with an edge on a boundary or
+        // crease, it gives none.
+        use crate::limit::NextLevel;
+        use crate::recent_points::{Forget, Recall, RecentPoints};
+        let mut patch = Patch::default();
+        let mut scratch = Vec::new();
+        let (mut by_up, mut by_recall, mut refused) = (0usize, 0usize, 0usize);
+        for r in mixed_hierarchies(&mixed_soups()) {
+            let h = r.hierarchy();
+            for t in 0..h.num_tris() as u32 {
+                let tri = h.tris[t as usize];
+                if !patch.gather(h, t) {
+                    continue;
+                }
+                let shared = map3([0, 1, 2], |j| h.shared_midpoint(t, j));
+                let read = (
+                    map3(shared, |m| m.is_none()),
+                    map3(shared, |m| m.map(|m| h.pos(m))),
+                );
+                for (need, made) in [read, ([true; 3], [None; 3])] {
+                    let want = NextLevel::of(h, &tri, &patch.fans, need, made, &mut scratch);
+                    let same = |got: &NextLevel| {
+                        (got.corners, got.edges, got.limits, got.sides)
+                            == (want.corners, want.edges, want.limits, want.sides)
+                    };
+                    let plain =
+                        NextLevel::of_neighbours(h, &tri, need, made, &mut Forget, &mut scratch);
+                    let mut recent = RecentPoints::default();
+                    for (&lv, &p) in tri.v.iter().zip(&want.corners) {
+                        recent.keep_corner(lv, p);
+                    }
+                    let recalled =
+                        NextLevel::of_neighbours(h, &tri, need, made, &mut recent, &mut scratch);
+                    if tri.boundary | tri.crease != 0 {
+                        assert!(plain.is_none() && recalled.is_none(), "triangle {t}");
+                        refused += 1;
+                        continue;
+                    }
+                    if let Some(got) = plain {
+                        assert!(same(&got), "triangle {t}, need {need:?}");
+                        by_up += 1;
+                    }
+                    if let Some(got) = recalled {
+                        assert!(same(&got), "triangle {t}, need {need:?}, recalled");
+                        by_recall += 1;
+                    }
+                }
+            }
+        }
+        assert!(
+            by_up > 100 && by_recall > 1000 && refused > 100,
+            "{by_up} by finer vertices, {by_recall} recalled, {refused} refused"
+        );
     }
 
     #[test]

@@ -10,7 +10,7 @@ use crate::attribute::Attribute;
 use crate::fan::{Fan, FanEdge, FanVertex, ring_next, ring_prev};
 use crate::hierarchy::{Hierarchy, Sides, Tri, map3};
 use crate::level::Level;
-use crate::neighbourhood::RingValues;
+use crate::neighbourhood::{EdgeValues, RingValues};
 use crate::recent_points::{Forget, Recall};
 use crate::scheme::{Scheme, VertexNeighbourhood};
 use crate::star::{SmoothVertex, Star, StarVertex};
@@ -179,6 +179,94 @@ impl NextLevel {
             }
         }
         out
+    }
+}
+
+impl NextLevel {
+    /// [`NextLevel::of`] without the fans, from the leaf's neighbours and theirs, where
+    /// that is the same to the bit: a Loop leaf whose corners' finer vertices exist (their
+    /// vertex points are read), with no boundary or crease edge, nor one on a neighbour
+    /// across an edge in `need`. Its own edge points take their far corners from its
+    /// neighbours; a needed limit's ring takes the edge points of the neighbour's two other
+    /// edges from the triangles across them. `None` where those do not hold (the caller
+    /// gathers the fans).
+    ///
+    /// The fans it saves would be complete: a corner's finer vertex exists only once a
+    /// triangle around it was split, which needed that corner's whole fan. A corner whose
+    /// vertex point `recent` holds (made from a whole fan of it, by a split made ahead)
+    /// counts as one whose finer vertex exists; the edge points are recalled from `recent`
+    /// too, and kept there.
+    pub(crate) fn of_neighbours(
+        h: &Hierarchy,
+        tri: &Tri,
+        need: [bool; 3],
+        made: [Option<DVec3>; 3],
+        recent: &mut impl Recall,
+        scratch: &mut Vec<DVec3>,
+    ) -> Option<Self> {
+        if tri.boundary | tri.crease != 0 {
+            return None;
+        }
+        let corner = |lv: u32| h.up(lv).map(|u| h.pos(u)).or_else(|| recent.corner(lv));
+        let corners = [corner(tri.v[0])?, corner(tri.v[1])?, corner(tri.v[2])?];
+        // Per edge: the neighbour, its edge index, and the corner across from the edge.
+        let mut across = [(0u32, 0usize, 0u32); 3];
+        for (j, a) in across.iter_mut().enumerate() {
+            let (n, jn) = tri.neighbour(j)?;
+            let nt = &h.tris[n as usize];
+            if need[j] && nt.boundary | nt.crease != 0 {
+                return None;
+            }
+            *a = (n, jn, nt.v[(jn + 2) % 3]);
+        }
+        // The edge point of the edge `a`–`b` whose far corners are `c` and `d`.
+        let mut edge_point = |a: u32, b: u32, c: u32, d: u32| {
+            recent.edge(a, b).unwrap_or_else(|| {
+                let p = stencil::loop_edge_point(&EdgeValues {
+                    crease: false,
+                    ends: (h.pos(a), h.pos(b)),
+                    opposite: Some((h.pos(c), h.pos(d))),
+                });
+                recent.keep_edge(a, b, p);
+                p
+            })
+        };
+        // The corner across edge `e` of neighbour `n` from it, if that edge is no crease.
+        let beyond = |n: u32, e: usize| -> Option<u32> {
+            let (m, jm) = h.tris[n as usize].neighbour(e)?;
+            let mt = &h.tris[m as usize];
+            (!mt.is_crease(jm)).then_some(mt.v[(jm + 2) % 3])
+        };
+        let v = tri.v;
+        let mut out = NextLevel {
+            corners,
+            ..NextLevel::default()
+        };
+        out.edges = map3([0, 1, 2], |j| {
+            made[j].unwrap_or_else(|| edge_point(v[j], v[(j + 1) % 3], v[(j + 2) % 3], across[j].2))
+        });
+        for j in (0..3).filter(|&j| need[j]) {
+            // The neighbour `(b, a, d)` across `a`–`b`: its edges `a`–`d` and `d`–`b`.
+            let (a, b) = (v[j], v[(j + 1) % 3]);
+            let (n, jn, d) = across[j];
+            let ad = edge_point(a, d, b, beyond(n, (jn + 1) % 3)?);
+            let bd = edge_point(b, d, a, beyond(n, (jn + 2) % 3)?);
+            let ring = [
+                out.corners[(j + 1) % 3],
+                out.edges[(j + 1) % 3],
+                out.edges[(j + 2) % 3],
+                out.corners[j],
+                ad,
+                bd,
+            ];
+            let n = RingValues {
+                centre: out.edges[j],
+                ring: &ring,
+                description: VertexNeighbourhood::classify(6, false, &[], h.sharp_boundary_corners),
+            };
+            out.limits[j] = Some(stencil::loop_limit(&n, scratch));
+        }
+        Some(out)
     }
 }
 

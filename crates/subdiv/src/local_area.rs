@@ -245,8 +245,11 @@ impl Growth {
                     return true;
                 }
                 run.clear();
-                if self.ensure_fans(u, closure) || self.split_gathered(u) {
-                    return true;
+                match self.split_by_neighbours(u) {
+                    Some(stopped) if stopped => return true,
+                    Some(_) => {}
+                    None if self.ensure_fans(u, closure) || self.split_gathered(u) => return true,
+                    None => {}
                 }
             }
             if self.split_run(&run) {
@@ -344,6 +347,7 @@ mod tests {
             .unwrap();
         let mut closures = 0;
         let mut sided = 0;
+        let mut lean_splits = 0;
         for (name, soup, crease_angle) in soups {
             let (mesh, _) =
                 HalfEdgeMesh::build(&soup.positions, &soup.triangles, &BuildOptions::default())
@@ -356,7 +360,7 @@ mod tests {
                 (Scheme::Butterfly, true),
                 (Scheme::Butterfly, false),
             ] {
-                let run = |chunk, max_triangles| {
+                let run_with = |chunk, max_triangles, by_neighbours| {
                     pool.install(|| {
                         let options = AdaptiveOptions {
                             max_level: 5,
@@ -366,6 +370,7 @@ mod tests {
                         };
                         let mut r = AdaptiveRefiner::new(&mesh, scheme, &creases, options);
                         r.growth.prepare_chunk = chunk;
+                        r.growth.by_neighbours = by_neighbours;
                         let stats = r.refine(&SpeckleView {
                             eye: DVec3::from(soup.positions[0]) + DVec3::splat(0.05),
                             epsilon: 0.05,
@@ -387,10 +392,27 @@ mod tests {
                             stats.stop,
                             stats.leaves,
                         );
-                        (made, closure, levels.len())
+                        let lean = r.growth.split_by_neighbours;
+                        (made, closure, levels.len(), lean)
                     })
                 };
-                let (serial, closure, levels) = run(0, usize::MAX);
+                let run = |chunk, max_triangles| run_with(chunk, max_triangles, true);
+                let (serial, closure, levels, lean) = run(0, usize::MAX);
+                // Split from their neighbours' points where they can be, or all from their
+                // fans: the same hierarchy.
+                let (from_fans, ..) = run_with(0, usize::MAX, false);
+                assert!(
+                    serial == from_fans,
+                    "{name} {scheme:?}: the splits from neighbours' points differ"
+                );
+                lean_splits += lean;
+                for chunk in [3, 4096] {
+                    let (from_fans, ..) = run_with(chunk, usize::MAX, false);
+                    assert!(
+                        serial == from_fans,
+                        "{name} {scheme:?}, chunks of {chunk}, all from fans: the hierarchies differ"
+                    );
+                }
                 sided += serial.4.len();
                 // A budget that stops a pass in the middle of a run.
                 let budget = serial.6 * 2 / 3 + 1;
@@ -421,6 +443,10 @@ mod tests {
         }
         assert!(closures > 100, "{closures} closure splits in all");
         assert!(sided > 100, "{sided} vertices with sides in all");
+        assert!(
+            lean_splits > 1000,
+            "{lean_splits} splits from neighbours' points in all"
+        );
     }
 
     #[test]

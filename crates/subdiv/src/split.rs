@@ -1,8 +1,9 @@
 //! The split of one leaf, `F` applied to a single triangle whose corner fans are complete at
 //! its level: the level-`k + 1` positions of its corners (if not made yet by a neighbour's
 //! split) and of its edge points (shared with a split neighbour, or new, with their limit
-//! position and normal), its four children in the canonical layout, and their links; and
-//! those points made ahead, in parallel, for a chunk of leaves split in turn after.
+//! position and normal), its four children in the canonical layout, and their links; those
+//! points made from its neighbours alone where that suffices; and those points made ahead,
+//! in parallel, for a chunk of leaves split in turn after.
 
 use glam::DVec3;
 use rayon::prelude::*;
@@ -11,7 +12,7 @@ use rustc_hash::FxHashMap;
 use crate::fan::{FanVertex, Patch, PatchEdge};
 use crate::hierarchy::{Hierarchy, LevelVertex, NONE, Sides, Tri, Vertex, map3};
 use crate::limit::NextLevel;
-use crate::recent_points::RecentPoints;
+use crate::recent_points::{Forget, RecentPoints};
 use crate::scheme::Scheme;
 use crate::stencil;
 
@@ -35,6 +36,11 @@ pub(crate) struct Growth {
     /// points made ahead, in parallel, at a time ([`Growth::prepare`]) when the pool has
     /// more than one thread; 0: never, each leaf's in its split, one at a time.
     pub(crate) prepare_chunk: usize,
+    /// Whether a leaf whose points its neighbours give ([`NextLevel::of_neighbours`]) is
+    /// split without gathering its fans (the default; off, tests compare the two).
+    pub(crate) by_neighbours: bool,
+    /// How many leaves one at a time were split so ([`Growth::split_by_neighbours`]).
+    pub(crate) split_by_neighbours: usize,
 }
 
 /// The default [`Growth::prepare_chunk`]: large enough that a chunk keeps both threads busy
@@ -53,6 +59,8 @@ impl Growth {
             max_triangles,
             splitter: Splitter::default(),
             prepare_chunk: PREPARE_CHUNK,
+            by_neighbours: true,
+            split_by_neighbours: 0,
         }
     }
 
@@ -64,6 +72,33 @@ impl Growth {
         }
         self.splitter.split(&mut self.hierarchy, t);
         self.grown(t)
+    }
+
+    /// Splits leaf `t` with the points its neighbours give ([`NextLevel::of_neighbours`]),
+    /// without its fans: `None` where they do not give them (the caller gathers the fans),
+    /// else whether `max_triangles` stopped it (as [`Growth::split_gathered`]).
+    pub(crate) fn split_by_neighbours(&mut self, t: u32) -> Option<bool> {
+        let h = &self.hierarchy;
+        if !self.by_neighbours || h.scheme != Scheme::Loop {
+            return None;
+        }
+        let tri = h.tris[t as usize];
+        let shared = map3([0, 1, 2], |j| h.shared_midpoint(t, j));
+        let points = NextLevel::of_neighbours(
+            h,
+            &tri,
+            map3(shared, |m| m.is_none()),
+            map3(shared, |m| m.map(|m| h.pos(m))),
+            &mut Forget,
+            &mut self.splitter.scratch,
+        )?;
+        if self.leaves + 3 > self.max_triangles {
+            return Some(true);
+        }
+        self.splitter
+            .split_with(&mut self.hierarchy, t, shared, &points);
+        self.split_by_neighbours += 1;
+        Some(self.grown(t))
     }
 
     /// The points of the splits of `chunk`'s leaves, made in parallel from the hierarchy as
@@ -81,13 +116,9 @@ impl Growth {
             .enumerate()
             .map_init(Splitter::default, |s, (i, &u)| {
                 let tri = &h.tris[u as usize];
-                if !tri.is_leaf() || !s.patch.gather(h, u) {
+                if !tri.is_leaf() {
                     return None;
                 }
-                // The points made ahead are made from the hierarchy before the chunk's
-                // splits: those a leaf before it in the chunk made are recalled from the
-                // task's recent points instead (a task's leaves come in the chunk's order).
-                s.recent.get_or_insert_with(Box::default);
                 // An edge point is made here unless a neighbour split before (`shared`) or
                 // earlier in the chunk makes it.
                 let shared = map3([0, 1, 2], |j| h.shared_midpoint(u, j));
@@ -97,7 +128,22 @@ impl Growth {
                             .neighbour(j)
                             .is_none_or(|(n, _)| order.get(&n).is_none_or(|&p| p > i))
                 });
-                Some(s.points(h, tri, need, map3(shared, |m| m.map(|m| h.pos(m)))))
+                let made = map3(shared, |m| m.map(|m| h.pos(m)));
+                // The points made ahead are made from the hierarchy before the chunk's
+                // splits: those a leaf before it in the chunk made are recalled from the
+                // task's recent points instead (a task's leaves come in the chunk's order).
+                let recent = s.recent.get_or_insert_with(Box::default);
+                if self.by_neighbours && h.scheme == Scheme::Loop {
+                    let by_neighbours =
+                        NextLevel::of_neighbours(h, tri, need, made, &mut **recent, &mut s.scratch);
+                    if by_neighbours.is_some() {
+                        return by_neighbours;
+                    }
+                }
+                if !s.patch.gather(h, u) {
+                    return None;
+                }
+                Some(s.points(h, tri, need, made))
             })
             .collect_into_vec(out);
     }
