@@ -592,17 +592,33 @@ mod tests {
         // with none: where `NextLevel::of_neighbours` gives the points (its corners' finer
         // vertices existing, or their vertex points recalled), they are those
         // `NextLevel::of` makes from the fans, to the bit; with an edge on a boundary or
-        // crease, it gives none.
+        // crease, it gives none. Corners whose finer vertices are missing have their vertex
+        // points made from their own fans.
         use crate::limit::NextLevel;
         use crate::recent_points::{Forget, Recall, RecentPoints};
         let mut patch = Patch::default();
         let mut scratch = Vec::new();
-        let (mut by_up, mut by_recall, mut refused) = (0usize, 0usize, 0usize);
+        let (mut by_up, mut by_fans, mut by_recall) = (0usize, 0usize, 0usize);
+        let (mut refused, mut incomplete) = (0usize, 0usize);
         for r in mixed_hierarchies(&mixed_soups()) {
             let h = r.hierarchy();
             for t in 0..h.num_tris() as u32 {
                 let tri = h.tris[t as usize];
                 if !patch.gather(h, t) {
+                    // A fan is incomplete: the closure must come first.
+                    let mut fan = Fan::default();
+                    let got = NextLevel::of_neighbours(
+                        h,
+                        t,
+                        &tri,
+                        [true; 3],
+                        [None; 3],
+                        &mut Forget,
+                        &mut fan,
+                        &mut scratch,
+                    );
+                    assert!(got.is_none(), "triangle {t} has an incomplete fan");
+                    incomplete += 1;
                     continue;
                 }
                 let shared = map3([0, 1, 2], |j| h.shared_midpoint(t, j));
@@ -616,22 +632,40 @@ mod tests {
                         (got.corners, got.edges, got.limits, got.sides)
                             == (want.corners, want.edges, want.limits, want.sides)
                     };
-                    let plain =
-                        NextLevel::of_neighbours(h, &tri, need, made, &mut Forget, &mut scratch);
-                    let mut recent = RecentPoints::default();
-                    for (&lv, &p) in tri.v.iter().zip(&want.corners) {
-                        recent.keep_corner(lv, p);
-                    }
-                    let recalled =
-                        NextLevel::of_neighbours(h, &tri, need, made, &mut recent, &mut scratch);
+                    let of_neighbours = |recall: bool, scratch: &mut Vec<DVec3>| {
+                        let mut fan = Fan::default();
+                        if !recall {
+                            return NextLevel::of_neighbours(
+                                h,
+                                t,
+                                &tri,
+                                need,
+                                made,
+                                &mut Forget,
+                                &mut fan,
+                                scratch,
+                            );
+                        }
+                        let mut r = RecentPoints::default();
+                        for (&lv, &p) in tri.v.iter().zip(&want.corners) {
+                            r.keep_corner(lv, p);
+                        }
+                        NextLevel::of_neighbours(h, t, &tri, need, made, &mut r, &mut fan, scratch)
+                    };
+                    // The corners' vertex points read where their finer vertices exist, made
+                    // from their own fans where not; or all recalled.
+                    let made_here = of_neighbours(false, &mut scratch);
+                    let recalled = of_neighbours(true, &mut scratch);
                     if tri.boundary | tri.crease != 0 {
-                        assert!(plain.is_none() && recalled.is_none(), "triangle {t}");
+                        assert!(made_here.is_none() && recalled.is_none(), "triangle {t}");
                         refused += 1;
                         continue;
                     }
-                    if let Some(got) = plain {
+                    let all_up = tri.v.iter().all(|&lv| h.up(lv).is_some());
+                    if let Some(got) = made_here {
                         assert!(same(&got), "triangle {t}, need {need:?}");
-                        by_up += 1;
+                        by_up += usize::from(all_up);
+                        by_fans += usize::from(!all_up);
                     }
                     if let Some(got) = recalled {
                         assert!(same(&got), "triangle {t}, need {need:?}, recalled");
@@ -641,8 +675,9 @@ mod tests {
             }
         }
         assert!(
-            by_up > 100 && by_recall > 1000 && refused > 100,
-            "{by_up} by finer vertices, {by_recall} recalled, {refused} refused"
+            by_up > 100 && by_fans > 1000 && by_recall > 1000 && refused > 100 && incomplete > 100,
+            "{by_up} by finer vertices, {by_fans} with corners' fans, {by_recall} recalled, \
+             {refused} refused, {incomplete} incomplete"
         );
     }
 

@@ -195,20 +195,38 @@ impl NextLevel {
     /// triangle around it was split, which needed that corner's whole fan. A corner whose
     /// vertex point `recent` holds (made from a whole fan of it, by a split made ahead)
     /// counts as one whose finer vertex exists; the edge points are recalled from `recent`
-    /// too, and kept there.
+    /// too, and kept there. Any other corner's fan is gathered into `fan` for its vertex
+    /// point, and `None` returned if it is incomplete.
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn of_neighbours(
         h: &Hierarchy,
+        t: u32,
         tri: &Tri,
         need: [bool; 3],
         made: [Option<DVec3>; 3],
         recent: &mut impl Recall,
+        fan: &mut Fan,
         scratch: &mut Vec<DVec3>,
     ) -> Option<Self> {
         if tri.boundary | tri.crease != 0 {
             return None;
         }
-        let corner = |lv: u32| h.up(lv).map(|u| h.pos(u)).or_else(|| recent.corner(lv));
-        let corners = [corner(tri.v[0])?, corner(tri.v[1])?, corner(tri.v[2])?];
+        let mut corners = [DVec3::ZERO; 3];
+        for (i, &lv) in tri.v.iter().enumerate() {
+            corners[i] = match h.up(lv).map(|u| h.pos(u)).or_else(|| recent.corner(lv)) {
+                Some(p) => p,
+                None => {
+                    // Its fan alone, and only if it is complete (else the closure comes
+                    // first, through the caller).
+                    if !fan.gather(h, t, i) {
+                        return None;
+                    }
+                    let p = stencil::vertex_point(Scheme::Loop, &FanVertex { h, fan }, scratch);
+                    recent.keep_corner(lv, p);
+                    p
+                }
+            };
+        }
         // Per edge: the neighbour, its edge index, and the corner across from the edge.
         let mut across = [(0u32, 0usize, 0u32); 3];
         for (j, a) in across.iter_mut().enumerate() {

@@ -9,7 +9,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 use rustc_hash::FxHashMap;
 
-use crate::fan::{FanVertex, Patch, PatchEdge};
+use crate::fan::{Fan, FanVertex, Patch, PatchEdge};
 use crate::hierarchy::{Hierarchy, LevelVertex, NONE, Sides, Tri, Vertex, map3};
 use crate::limit::NextLevel;
 use crate::recent_points::{Forget, RecentPoints};
@@ -86,10 +86,12 @@ impl Growth {
         let shared = map3([0, 1, 2], |j| h.shared_midpoint(t, j));
         let points = NextLevel::of_neighbours(
             h,
+            t,
             &tri,
             map3(shared, |m| m.is_none()),
             map3(shared, |m| m.map(|m| h.pos(m))),
             &mut Forget,
+            &mut self.splitter.fan,
             &mut self.splitter.scratch,
         )?;
         if self.leaves + 3 > self.max_triangles {
@@ -134,8 +136,16 @@ impl Growth {
                 // task's recent points instead (a task's leaves come in the chunk's order).
                 let recent = s.recent.get_or_insert_with(Box::default);
                 if self.by_neighbours && h.scheme == Scheme::Loop {
-                    let by_neighbours =
-                        NextLevel::of_neighbours(h, tri, need, made, &mut **recent, &mut s.scratch);
+                    let by_neighbours = NextLevel::of_neighbours(
+                        h,
+                        u,
+                        tri,
+                        need,
+                        made,
+                        &mut **recent,
+                        &mut s.fan,
+                        &mut s.scratch,
+                    );
                     if by_neighbours.is_some() {
                         return by_neighbours;
                     }
@@ -175,6 +185,8 @@ impl Growth {
 pub(crate) struct Splitter {
     /// The corner fans of the leaf to split, and the butterfly masks made so far.
     pub(crate) patch: Patch,
+    /// One corner's fan, for [`NextLevel::of_neighbours`].
+    fan: Fan,
     scratch: Vec<DVec3>,
     /// Where [`Splitter::points`] recalls and keeps the Loop points it makes, if anywhere
     /// (the points made ahead: the serial splits read those made before from the
