@@ -496,37 +496,22 @@ fn world_of(
     keep: bool,
 ) -> (World, Vec<Tessellation>) {
     let cfg = &scene.config;
-    let mesh = |i: usize, t: &Tessellation, plan: &Plan| match plan {
-        Plan::Plain => RenderMesh::plain(&t.positions, &t.triangles, i),
-        _ => RenderMesh::from_tessellation(t, i),
-    };
-    let (meshes, kept) = if keep {
-        let meshes = tessellations
-            .iter()
-            .zip(plans)
-            .enumerate()
-            .map(|(i, (t, plan))| mesh(i, t, plan))
-            .collect();
-        // Plain objects are not subdivided: only subdivided tessellations are kept.
-        let kept = tessellations
-            .into_iter()
-            .zip(plans)
-            .filter(|(_, p)| **p != Plan::Plain)
-            .map(|(t, _)| t)
-            .collect();
-        (meshes, kept)
-    } else {
-        let meshes = tessellations
-            .into_iter()
-            .zip(plans)
-            .enumerate()
-            .map(|(i, (t, plan))| match plan {
-                Plan::Plain => mesh(i, &t, plan),
-                _ => RenderMesh::from_owned_tessellation(t, i),
-            })
-            .collect();
-        (meshes, Vec::new())
-    };
+    // Plain objects are not subdivided: only subdivided tessellations are kept.
+    let mut kept = Vec::new();
+    let meshes = tessellations
+        .into_iter()
+        .zip(plans)
+        .enumerate()
+        .map(|(i, (t, plan))| match plan {
+            Plan::Plain => RenderMesh::plain(&t.positions, &t.triangles, i),
+            _ if keep => {
+                let mesh = RenderMesh::from_tessellation(&t, i);
+                kept.push(t);
+                mesh
+            }
+            _ => RenderMesh::from_owned_tessellation(t, i),
+        })
+        .collect();
     let world = World {
         ambient: cfg.environment.ambient,
         background: cfg.environment.background,

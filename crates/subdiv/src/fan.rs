@@ -40,7 +40,9 @@ impl Fan {
         }
         self.ring.clear();
         self.crease.clear();
-        let Some(boundary) = h.walk_fan(t, corner, &mut self.tris) else {
+        // The sweep met an open edge: walk from the boundary (or find the fan incomplete)
+        // without sweeping again.
+        let Some(boundary) = h.walk_fan_from_either_end(t, corner, &mut self.tris) else {
             self.boundary = false;
             return false;
         };

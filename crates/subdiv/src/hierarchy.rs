@@ -588,7 +588,7 @@ impl Hierarchy {
 
     /// [`Hierarchy::walk_fan`] for any fan (the way it walks those its single sweep cannot
     /// finish): rotate clockwise to the boundary, or all the way round, then sweep.
-    fn walk_fan_from_either_end(
+    pub(crate) fn walk_fan_from_either_end(
         &self,
         t: u32,
         corner: usize,

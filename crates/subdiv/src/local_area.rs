@@ -245,11 +245,12 @@ impl Growth {
                     return true;
                 }
                 run.clear();
-                match self.split_by_neighbours(u) {
-                    Some(stopped) if stopped => return true,
-                    Some(_) => {}
-                    None if self.ensure_fans(u, closure) || self.split_gathered(u) => return true,
-                    None => {}
+                let stopped = match self.split_by_neighbours(u) {
+                    Some(stopped) => stopped,
+                    None => self.ensure_fans(u, closure) || self.split_gathered(u),
+                };
+                if stopped {
+                    return true;
                 }
             }
             if self.split_run(&run) {

@@ -116,7 +116,7 @@ impl Growth {
         chunk
             .par_iter()
             .enumerate()
-            .map_init(Splitter::default, |s, (i, &u)| {
+            .map_init(Splitter::recalling, |s, (i, &u)| {
                 let tri = &h.tris[u as usize];
                 if !tri.is_leaf() {
                     return None;
@@ -131,18 +131,15 @@ impl Growth {
                             .is_none_or(|(n, _)| order.get(&n).is_none_or(|&p| p > i))
                 });
                 let made = map3(shared, |m| m.map(|m| h.pos(m)));
-                // The points made ahead are made from the hierarchy before the chunk's
-                // splits: those a leaf before it in the chunk made are recalled from the
-                // task's recent points instead (a task's leaves come in the chunk's order).
-                let recent = s.recent.get_or_insert_with(Box::default);
-                if self.by_neighbours && h.scheme == Scheme::Loop {
+                let by_neighbours = self.by_neighbours && h.scheme == Scheme::Loop;
+                if let (true, Some(recent)) = (by_neighbours, s.recent.as_deref_mut()) {
                     let by_neighbours = NextLevel::of_neighbours(
                         h,
                         u,
                         tri,
                         need,
                         made,
-                        &mut **recent,
+                        recent,
                         &mut s.fan,
                         &mut s.scratch,
                     );
@@ -195,6 +192,16 @@ pub(crate) struct Splitter {
 }
 
 impl Splitter {
+    /// A splitter for points made ahead: they are made from the hierarchy before the
+    /// chunk's splits, so those a leaf before it in the task made are recalled from its
+    /// recent points instead (a task's leaves come in the chunk's order).
+    fn recalling() -> Self {
+        Self {
+            recent: Some(Box::default()),
+            ..Self::default()
+        }
+    }
+
     /// The 1-to-4 split of leaf `t`, whose complete fans `self.patch` holds.
     pub(crate) fn split(&mut self, h: &mut Hierarchy, t: u32) {
         let tri = h.tris[t as usize];
