@@ -4,8 +4,6 @@
 //! triangle sharing a vertex with it exists at its level; where one is missing, the coarser
 //! leaf that holds it is split first, recursively.
 
-use rayon::prelude::*;
-
 use crate::fan::Fan;
 use crate::hierarchy::Hierarchy;
 use crate::split::Growth;
@@ -69,40 +67,6 @@ fn walk_fans(h: &Hierarchy, t: u32, walks: &mut Walks) -> bool {
     (0..3).all(|c| h.walk_fan(t, c, &mut walks[c]).is_some())
 }
 
-/// The triangles of a leaf's three corner fans at its level, in fan order (with repeats:
-/// neighbours of two corners are listed by both), for gathering its local area `D(t)`.
-#[derive(Clone, Copy, Debug)]
-struct Area {
-    len: u8,
-    tris: [u32; Area::MAX],
-}
-
-impl Area {
-    /// The most triangles an area holds (three fans of valence 10).
-    const MAX: usize = 30;
-
-    /// The triangles of the three fans walked into `walks`, or `None` if they hold more than
-    /// [`Area::MAX`].
-    fn of(walks: &Walks) -> Option<Self> {
-        let mut area = Area {
-            len: 0,
-            tris: [0; Area::MAX],
-        };
-        let mut slots = area.tris.iter_mut();
-        for walk in walks {
-            for &(u, _) in walk {
-                *slots.next()? = u;
-                area.len += 1;
-            }
-        }
-        Some(area)
-    }
-
-    fn tris(&self) -> &[u32] {
-        &self.tris[..usize::from(self.len)]
-    }
-}
-
 impl Growth {
     /// Makes every triangle that shares a vertex with `t` exist at `t`'s level by splitting,
     /// recursively and coarsest first, the leaves the existence rule names (the closure,
@@ -150,57 +114,38 @@ impl Growth {
     ) -> (LocalAreaCounts, bool) {
         let mut counts = LocalAreaCounts::default();
         let mut q: Vec<u32> = Vec::new();
-        // Work ahead in parallel only where another thread can share it: on one, gathering
-        // a leaf's fans just before its split finds them in cache, and is faster.
-        let ahead = if rayon::current_num_threads() > 1 {
-            self.prepare_chunk
-        } else {
-            0
-        };
-        let chunk_of = |n: usize| if ahead > 0 { ahead } else { n.max(1) };
-        let mut areas = Vec::new();
         let mut walks = Walks::default();
-        for chunk in selected.chunks(chunk_of(selected.len())) {
-            if ahead > 0 {
-                self.prepare_areas(chunk, &mut areas);
+        for &t in selected {
+            // Make D(t) exist, then gather its leaves from t's fans: walked now if they are
+            // complete (the triangles are all the marking reads), else the closure first and
+            // the fans it leaves. (Listing the fans ahead in parallel, as the points are
+            // made, was slower on two threads than walking them here: `docs/algorithm.md`.)
+            let walked = walk_fans(&self.hierarchy, t, &mut walks);
+            if !walked && self.ensure_fans(t, &mut counts.closure) {
+                self.unmark(&q);
+                return (counts, true);
             }
-            for (k, &t) in chunk.iter().enumerate() {
-                // Make D(t) exist, then gather its leaves from t's fans (the fans' triangles
-                // as listed ahead if they were complete then, as they are now otherwise).
-                let listed = areas.get(k).and_then(Option::as_ref);
-                // Not listed ahead: the fans walked now if they are complete (the triangles
-                // are all the marking reads), else the closure first and the fans it leaves.
-                let walked = listed.is_none() && walk_fans(&self.hierarchy, t, &mut walks);
-                if listed.is_none() && !walked && self.ensure_fans(t, &mut counts.closure) {
-                    self.unmark(&q);
-                    return (counts, true);
+            if !local_areas {
+                // Its children's fans are made by the closure if one of them is selected.
+                self.hierarchy.tris[t as usize].marked = true;
+                q.push(t);
+                continue;
+            }
+            let tris = &mut self.hierarchy.tris;
+            let mut add = |u: u32| {
+                let tri = &mut tris[u as usize];
+                if !tri.marked && tri.is_leaf() {
+                    tri.marked = true;
+                    q.push(u);
                 }
-                if !local_areas {
-                    // Its children's fans are made by the closure if one of them is selected.
-                    self.hierarchy.tris[t as usize].marked = true;
-                    q.push(t);
-                    continue;
+            };
+            if walked {
+                for walk in &walks {
+                    walk.iter().for_each(|&(u, _)| add(u));
                 }
-                let tris = &mut self.hierarchy.tris;
-                let mut add = |u: u32| {
-                    let tri = &mut tris[u as usize];
-                    if !tri.marked && tri.is_leaf() {
-                        tri.marked = true;
-                        q.push(u);
-                    }
-                };
-                match listed {
-                    Some(area) => area.tris().iter().for_each(|&u| add(u)),
-                    None if walked => {
-                        for walk in &walks {
-                            walk.iter().for_each(|&(u, _)| add(u));
-                        }
-                    }
-                    None => {
-                        for fan in &self.splitter.patch.fans {
-                            fan.tris.iter().for_each(|&(u, _)| add(u));
-                        }
-                    }
+            } else {
+                for fan in &self.splitter.patch.fans {
+                    fan.tris.iter().for_each(|&(u, _)| add(u));
                 }
             }
         }
@@ -209,6 +154,13 @@ impl Growth {
         // (`Hierarchy::adopt`), so no serial pass over Q unmarks them; a stop unmarks the
         // rest.
         counts.split = q.len();
+        // Work ahead in parallel only where another thread can share it: on one, gathering
+        // a leaf's fans just before its split finds them in cache, and is faster.
+        let ahead = if rayon::current_num_threads() > 1 {
+            self.prepare_chunk
+        } else {
+            0
+        };
         let stopped = self.split_in_order(&q, ahead, &mut counts.closure);
         if stopped {
             self.unmark(&q);
@@ -258,23 +210,6 @@ impl Growth {
             }
         }
         false
-    }
-
-    /// The triangles of the fans of `chunk`'s leaves, listed in parallel from the hierarchy
-    /// as it is now: `None` where a fan is incomplete (the closure must split others first)
-    /// or holds more than [`Area::MAX`] triangles. Complete fans are what they will be when
-    /// the leaf's turn comes; which of their triangles are leaves then is asked then.
-    fn prepare_areas(&self, chunk: &[u32], out: &mut Vec<Option<Area>>) {
-        let h = &self.hierarchy;
-        chunk
-            .par_iter()
-            .map_init(Walks::default, |walks, &t| {
-                if !walk_fans(h, t, walks) {
-                    return None;
-                }
-                Area::of(walks)
-            })
-            .collect_into_vec(out);
     }
 
     fn unmark(&mut self, q: &[u32]) {

@@ -32,9 +32,9 @@ pub(crate) struct Growth {
     pub(crate) max_triangles: usize,
     /// The buffers of one split.
     pub(crate) splitter: Splitter,
-    /// How many leaves (of the selection, then of `Q`) have their fans read and their
-    /// points made ahead, in parallel, at a time ([`Growth::prepare`]) when the pool has
-    /// more than one thread; 0: never, each leaf's in its split, one at a time.
+    /// How many leaves of `Q` have their fans read and their points made ahead, in
+    /// parallel, at a time ([`Growth::prepare`]) when the pool has more than one thread;
+    /// 0: never, each leaf's in its split, one at a time.
     pub(crate) prepare_chunk: usize,
     /// Whether a leaf whose points its neighbours give ([`NextLevel::of_neighbours`]) is
     /// split without gathering its fans (the default; off, tests compare the two).
