@@ -46,22 +46,13 @@ pub fn patch_volume(h: &Hierarchy, tri: &Tri, patch: &mut Patch) -> Option<Bound
     match h.scheme {
         Scheme::Loop => {
             // The corners and the rings, read once for the box and the slab.
-            let points = &mut patch.points;
-            points.clear();
-            points.extend(corners);
-            for f in &patch.fans {
-                points.extend(f.ring.iter().map(|&lv| h.pos(lv)));
-            }
-            let vol = BoundingVolume::of_points(points.iter().copied()).expect("three corners");
-            Some(
-                match (corners[1] - corners[0])
-                    .cross(corners[2] - corners[0])
-                    .try_normalize()
-                {
-                    Some(n) => vol.with_slab(n, points.iter().copied()),
-                    None => vol,
-                },
-            )
+            let normal = (corners[1] - corners[0])
+                .cross(corners[2] - corners[0])
+                .try_normalize();
+            Some(match normal {
+                Some(n) => loop_volume(h, corners, patch, Cut::Slab(n)),
+                None => loop_volume(h, corners, patch, Cut::BoxOnly),
+            })
         }
         Scheme::Butterfly => {
             let mut pts = corners.to_vec();
@@ -76,6 +67,43 @@ pub fn patch_volume(h: &Hierarchy, tri: &Tri, patch: &mut Patch) -> Option<Bound
             )
         }
     }
+}
+
+/// What [`loop_volume`] bounds its points by besides their box.
+#[derive(Clone, Copy)]
+enum Cut {
+    /// The box alone (a degenerate triangle has no normal).
+    BoxOnly,
+    /// The box and the slab along this unit normal.
+    Slab(DVec3),
+}
+
+/// Loop's `B(t)`: the box of `corners` and the rings of `patch`'s fans, cut by their slab
+/// along the normal of `cut`. One pass over the points, with no list of them: the same
+/// volume, to the bit, as [`BoundingVolume::of_points`] and [`BoundingVolume::with_slab`]
+/// over the list (a minimum or maximum does not depend on the order of its terms).
+#[inline(always)]
+fn loop_volume(h: &Hierarchy, corners: [DVec3; 3], patch: &Patch, cut: Cut) -> BoundingVolume {
+    let (mut min, mut max) = (corners[0], corners[0]);
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut add = |p: DVec3| {
+        min = min.min(p);
+        max = max.max(p);
+        if let Cut::Slab(n) = cut {
+            let d = n.dot(p);
+            lo = lo.min(d);
+            hi = hi.max(d);
+        }
+    };
+    corners.into_iter().for_each(&mut add);
+    for f in &patch.fans {
+        f.ring.iter().for_each(|&lv| add(h.pos(lv)));
+    }
+    let slab = match cut {
+        Cut::Slab(n) if lo <= hi => Some((n, lo, hi)),
+        _ => None,
+    };
+    BoundingVolume { min, max, slab }
 }
 
 /// The largest butterfly detail (edge point minus edge midpoint) over every edge of the

@@ -151,8 +151,6 @@ pub struct Patch {
     pub(crate) memo: PatchMemo,
     /// Scratch: level-`k + 1` points around each corner (`crate::image_error`).
     pub(crate) rings: [Vec<DVec3>; 3],
-    /// Scratch: the control points of the triangle's 1-ring (`crate::bounds`).
-    pub(crate) points: Vec<DVec3>,
 }
 
 /// Values the butterfly's volume, `G` and normal cone all read, made once per gather.
@@ -477,6 +475,41 @@ mod tests {
                 randomly_split_refiner_with(soup, creases, 60, seed + 10 * i as u64)
             })
         })
+    }
+
+    #[test]
+    fn the_loop_volume_is_the_box_and_slab_of_its_listed_control_points() {
+        // `patch_volume` bounds the corners and the fans' rings in one pass, with no list:
+        // the same volume, to the bit, as the box and slab of the list, on every triangle
+        // with complete fans of hierarchies of mixed levels.
+        use crate::bounds::{BoundingVolume, patch_volume};
+        let mut patch = Patch::default();
+        let mut volumes = 0usize;
+        for r in mixed_hierarchies(&mixed_soups()) {
+            let h = r.hierarchy();
+            for t in 0..h.num_tris() as u32 {
+                if !patch.gather(h, t) {
+                    continue;
+                }
+                let tri = h.tris[t as usize];
+                let mut points: Vec<DVec3> = tri.v.iter().map(|&lv| h.pos(lv)).collect();
+                for f in &patch.fans {
+                    points.extend(f.ring.iter().map(|&lv| h.pos(lv)));
+                }
+                let [a, b, c] = [points[0], points[1], points[2]];
+                let n = (b - a).cross(c - a).normalize();
+                let want = BoundingVolume::of_points(points.iter().copied())
+                    .unwrap()
+                    .with_slab(n, points.iter().copied());
+                assert_eq!(
+                    patch_volume(h, &tri, &mut patch),
+                    Some(want),
+                    "triangle {t}"
+                );
+                volumes += 1;
+            }
+        }
+        assert!(volumes > 1000, "{volumes} volumes");
     }
 
     #[test]
