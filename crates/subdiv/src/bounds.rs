@@ -33,8 +33,9 @@
 
 use glam::DVec3;
 
-use crate::fan::{Patch, PatchEdge};
+use crate::fan::{Fan, Patch, PatchEdge};
 use crate::hierarchy::{Hierarchy, Tri, map3};
+use crate::recent_rings::RecentRings;
 use crate::scheme::Scheme;
 use crate::stencil;
 
@@ -44,16 +45,8 @@ use crate::stencil;
 pub fn patch_volume(h: &Hierarchy, tri: &Tri, patch: &mut Patch) -> Option<BoundingVolume> {
     let corners = map3(tri.v, |lv| h.pos(lv));
     match h.scheme {
-        Scheme::Loop => {
-            // The corners and the rings, read once for the box and the slab.
-            let normal = (corners[1] - corners[0])
-                .cross(corners[2] - corners[0])
-                .try_normalize();
-            Some(match normal {
-                Some(n) => loop_volume(h, corners, patch, Cut::Slab(n)),
-                None => loop_volume(h, corners, patch, Cut::BoxOnly),
-            })
-        }
+        // The corners and the rings, read once for the box and the slab.
+        Scheme::Loop => Some(loop_volume(h, corners, patch)),
         Scheme::Butterfly => {
             let mut pts = corners.to_vec();
             pts.extend(patch.butterfly_edge_points(h, tri));
@@ -78,32 +71,98 @@ enum Cut {
     Slab(DVec3),
 }
 
-/// Loop's `B(t)`: the box of `corners` and the rings of `patch`'s fans, cut by their slab
-/// along the normal of `cut`. One pass over the points, with no list of them: the same
-/// volume, to the bit, as [`BoundingVolume::of_points`] and [`BoundingVolume::with_slab`]
-/// over the list (a minimum or maximum does not depend on the order of its terms).
-#[inline(always)]
-fn loop_volume(h: &Hierarchy, corners: [DVec3; 3], patch: &Patch, cut: Cut) -> BoundingVolume {
-    let (mut min, mut max) = (corners[0], corners[0]);
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    let mut add = |p: DVec3| {
-        min = min.min(p);
-        max = max.max(p);
-        if let Cut::Slab(n) = cut {
-            let d = n.dot(p);
-            lo = lo.min(d);
-            hi = hi.max(d);
-        }
-    };
-    corners.into_iter().for_each(&mut add);
-    for f in &patch.fans {
-        f.ring.iter().for_each(|&lv| add(h.pos(lv)));
+/// Loop's `B(t)` as its points come: their box, and their slab along the normal of `cut`.
+/// A minimum or maximum does not depend on the order of its terms, so any order of the
+/// same points gives the same volume, to the bit, as [`BoundingVolume::of_points`] and
+/// [`BoundingVolume::with_slab`] over a list of them.
+struct LoopVolume {
+    cut: Cut,
+    min: DVec3,
+    max: DVec3,
+    lo: f64,
+    hi: f64,
+}
+
+impl LoopVolume {
+    /// The volume of `corners` so far, cut along their triangle's normal if it has one.
+    #[inline(always)]
+    fn of_corners(corners: [DVec3; 3]) -> Self {
+        let normal = (corners[1] - corners[0])
+            .cross(corners[2] - corners[0])
+            .try_normalize();
+        let mut v = Self {
+            cut: normal.map_or(Cut::BoxOnly, Cut::Slab),
+            min: corners[0],
+            max: corners[0],
+            lo: f64::INFINITY,
+            hi: f64::NEG_INFINITY,
+        };
+        corners.into_iter().for_each(|p| v.add(p));
+        v
     }
-    let slab = match cut {
-        Cut::Slab(n) if lo <= hi => Some((n, lo, hi)),
-        _ => None,
-    };
-    BoundingVolume { min, max, slab }
+
+    #[inline(always)]
+    fn add(&mut self, p: DVec3) {
+        self.min = self.min.min(p);
+        self.max = self.max.max(p);
+        if let Cut::Slab(n) = self.cut {
+            let d = n.dot(p);
+            self.lo = self.lo.min(d);
+            self.hi = self.hi.max(d);
+        }
+    }
+
+    fn volume(&self) -> BoundingVolume {
+        let slab = match self.cut {
+            Cut::Slab(n) if self.lo <= self.hi => Some((n, self.lo, self.hi)),
+            _ => None,
+        };
+        BoundingVolume {
+            min: self.min,
+            max: self.max,
+            slab,
+        }
+    }
+}
+
+/// Loop's `B(t)`: the box of `corners` and the rings of `patch`'s fans, cut by their slab
+/// along the triangle's normal, in one pass over the points with no list of them.
+#[inline(always)]
+fn loop_volume(h: &Hierarchy, corners: [DVec3; 3], patch: &Patch) -> BoundingVolume {
+    let mut v = LoopVolume::of_corners(corners);
+    for f in &patch.fans {
+        f.ring.iter().for_each(|&lv| v.add(h.pos(lv)));
+    }
+    v.volume()
+}
+
+/// Loop's `B(t)` of triangle `t` of a Loop hierarchy ([`patch_volume`]'s), each corner's
+/// ring recalled from `rings` where a fan gathered before had it, else walked with `fan`
+/// (and kept): the same volume, to the bit (`recent_rings.rs`). `None` if a fan is
+/// incomplete (the caller takes an ancestor's volume).
+pub(crate) fn loop_volume_recalling(
+    h: &Hierarchy,
+    t: u32,
+    fan: &mut Fan,
+    rings: &mut RecentRings,
+) -> Option<BoundingVolume> {
+    debug_assert_eq!(h.scheme, Scheme::Loop);
+    let tri = &h.tris[t as usize];
+    let mut v = LoopVolume::of_corners(map3(tri.v, |lv| h.pos(lv)));
+    for (c, &centre) in tri.v.iter().enumerate() {
+        let ring = match rings.ring(centre) {
+            Some(ring) => ring,
+            None => {
+                if !fan.gather(h, t, c) {
+                    return None;
+                }
+                rings.keep(centre, &fan.ring);
+                &fan.ring
+            }
+        };
+        ring.iter().for_each(|&lv| v.add(h.pos(lv)));
+    }
+    Some(v.volume())
 }
 
 /// The largest butterfly detail (edge point minus edge midpoint) over every edge of the

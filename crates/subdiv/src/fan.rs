@@ -513,6 +513,40 @@ mod tests {
     }
 
     #[test]
+    fn a_volume_from_recalled_rings_is_the_one_from_the_fans() {
+        // Every triangle of hierarchies of mixed levels, in id order with one table of
+        // recent rings, as a task of the predicate evaluates them: where its fans are
+        // complete, the volume from rings recalled (a sibling's, a neighbour's) or walked is
+        // `patch_volume`'s from its gathered fans, to the bit; where one is not, none.
+        use crate::bounds::{loop_volume_recalling, patch_volume};
+        use crate::recent_rings::RecentRings;
+        let (mut patch, mut fan) = (Patch::default(), Fan::default());
+        let (mut volumes, mut incomplete, mut recalled) = (0usize, 0usize, 0usize);
+        for r in mixed_hierarchies(&mixed_soups()) {
+            let h = r.hierarchy();
+            assert_eq!(h.scheme, Scheme::Loop);
+            let mut rings = RecentRings::default();
+            for t in 0..h.num_tris() as u32 {
+                let tri = h.tris[t as usize];
+                recalled += tri.v.iter().filter(|&&c| rings.ring(c).is_some()).count();
+                let got = loop_volume_recalling(h, t, &mut fan, &mut rings);
+                if patch.gather(h, t) {
+                    assert_eq!(got, patch_volume(h, &tri, &mut patch), "triangle {t}");
+                    volumes += 1;
+                } else {
+                    assert_eq!(got, None, "triangle {t} has an incomplete fan");
+                    incomplete += 1;
+                }
+            }
+        }
+        assert!(
+            volumes > 1000 && incomplete > 100,
+            "{volumes} volumes, {incomplete} none"
+        );
+        assert!(recalled > 1000, "{recalled} rings recalled");
+    }
+
+    #[test]
     fn a_vertex_point_is_the_same_to_the_bit_from_every_fan_of_its_vertex() {
         // Every complete fan of every corner of hierarchies of mixed levels (smooth, open,
         // and with tagged creases), walked from each triangle around it: one vertex point.

@@ -68,6 +68,7 @@ mod local_area;
 pub mod neighbourhood;
 pub mod predicate;
 mod recent_points;
+mod recent_rings;
 pub mod scheme;
 mod split;
 mod split_run;

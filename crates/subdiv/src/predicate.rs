@@ -14,13 +14,14 @@ use glam::DVec3;
 use rayon::prelude::*;
 use rustc_hash::FxHashMap;
 
-use crate::bounds::{BoundingVolume, patch_volume};
-use crate::fan::{Patch, ring_next};
+use crate::bounds::{BoundingVolume, loop_volume_recalling, patch_volume};
+use crate::fan::{Fan, Patch, ring_next};
 use crate::hierarchy::{Hierarchy, NONE, Tri, map3};
 use crate::image_error::{
     Criterion, ErrorCriterion, NormalCone, geometric_bound, midpoint_normal_error,
     shading_sensitivity,
 };
+use crate::recent_rings::RecentRings;
 use crate::scheme::Scheme;
 use crate::view::{RaySet, View};
 
@@ -571,10 +572,16 @@ impl<R: RaySet> Predicate<R> {
         // passes through the leaf's limit corners' triangle: the triangle lies in the convex
         // hull of the limit patch, and so in every convex volume that holds the patch.
         let may_skip = paper && !cull;
+        // Then only the volume reads the fans, and Loop's reads only their rings: a leaf
+        // reads those its siblings gathered just before (`recent_rings.rs`).
+        let recall_rings = may_skip && h.scheme == Scheme::Loop;
         big.par_iter()
             .map_init(
-                || (Patch::default(), Vec::new()),
-                |(patch, scratch), &t| {
+                || {
+                    let rings = RecentRings::default();
+                    (Patch::default(), Vec::new(), Fan::default(), rings)
+                },
+                |(patch, scratch, fan, rings), &t| {
                     let tri = &h.tris[t as usize];
                     let Some(parent_rays) = rays.of_parent(h, t) else {
                         return (None, false);
@@ -582,7 +589,15 @@ impl<R: RaySet> Predicate<R> {
                     if may_skip && parent_rays.passes_through(map3(tri.v, |lv| h.limit_of(lv))) {
                         return (Some(parent_rays), true);
                     }
-                    let (volume, source) = volume_and_source(h, t, patch);
+                    let recalled = if recall_rings {
+                        loop_volume_recalling(h, t, fan, rings)
+                    } else {
+                        None
+                    };
+                    let (volume, source) = match recalled {
+                        Some(volume) => (volume, t),
+                        None => volume_and_source(h, t, patch),
+                    };
                     let at = &h.tris[source as usize];
                     // The paper's criterion culls by the control faces alone: culled, its
                     // leaves are not refined even where they cast a shadow's edge, and the
