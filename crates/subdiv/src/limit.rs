@@ -277,12 +277,9 @@ impl NextLevel {
                 ad,
                 bd,
             ];
-            let n = RingValues {
-                centre: out.edges[j],
-                ring: &ring,
-                description: VertexNeighbourhood::classify(6, false, &[], h.sharp_boundary_corners),
-            };
-            out.limits[j] = Some(stencil::loop_limit(&n, scratch));
+            // A smooth inside vertex of valence 6: no edge of the two triangles beside it is
+            // a boundary or crease.
+            out.limits[j] = Some(stencil::loop_limit_regular(out.edges[j], &ring));
         }
         Some(out)
     }

@@ -231,6 +231,19 @@ pub fn loop_limit(n: &impl VertexNeighbours<DVec3>, scratch: &mut Vec<DVec3>) ->
     (position, limit_normal(n, centre, scratch))
 }
 
+/// [`loop_limit`] of a smooth inside vertex of valence 6 with no crease edge (every new
+/// Loop edge point inside a smooth region), from its value and its ring's six: the same
+/// masks and the same operations in the same order, so the same values to the bit, with
+/// no description, mask or ring list made per vertex.
+#[inline]
+pub(crate) fn loop_limit_regular(centre: DVec3, ring: &[DVec3; 6]) -> (DVec3, DVec3) {
+    let position = loop_scheme::smooth_limit_position(6, chi(6)).apply(centre, ring);
+    let normal = interior_normal(ring)
+        .try_normalize()
+        .unwrap_or_else(|| ring_fan_normal(centre, ring, false).normalize_or_zero());
+    (position, normal)
+}
+
 fn apply_tangents(t: &TangentMasks, center: DVec3, ring: &[DVec3]) -> DVec3 {
     let first: DVec3 = t.first.apply(center, ring);
     let second: DVec3 = t.second.apply(center, ring);
