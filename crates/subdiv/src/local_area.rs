@@ -62,9 +62,37 @@ pub(crate) fn missing_for(h: &Hierarchy, t: u32, out: &mut Vec<u32>, fan: &mut F
 /// the marking of `Q` needs (no ring, no crease bits, which [`Fan::gather`] makes too).
 type Walks = [Vec<(u32, u8)>; 3];
 
-/// Walks the three corner fans of `t` into `walks`; `false` if one is incomplete.
-fn walk_fans(h: &Hierarchy, t: u32, walks: &mut Walks) -> bool {
-    (0..3).all(|c| h.walk_fan(t, c, &mut walks[c]).is_some())
+/// Walks into `walks` the corner fans of `t` whose centres are not in `done` (leaving the
+/// others' walks empty); `false` if one is incomplete.
+fn walk_new_fans(h: &Hierarchy, t: u32, done: &Centres, walks: &mut Walks) -> bool {
+    let v = h.tris[t as usize].v;
+    (0..3).all(|c| {
+        walks[c].clear();
+        done.contains(v[c]) || h.walk_fan(t, c, &mut walks[c]).is_some()
+    })
+}
+
+/// The level vertices whose complete fans the marking of a pass has read. Reading one again
+/// adds no leaf to `Q`: its triangles all existed then (a fan's triangles are made only by
+/// splits one level coarser, which a complete fan no longer waits for), every leaf among
+/// them was marked, and a mark stays until its leaf is split. (Without local areas nothing
+/// is read from a fan but whether it is complete, which it stays.)
+#[derive(Debug, Default)]
+struct Centres(Vec<u64>);
+
+impl Centres {
+    fn contains(&self, lv: u32) -> bool {
+        let (i, bit) = ((lv / 64) as usize, lv % 64);
+        self.0.get(i).is_some_and(|w| w >> bit & 1 == 1)
+    }
+
+    fn insert(&mut self, lv: u32) {
+        let (i, bit) = ((lv / 64) as usize, lv % 64);
+        if i >= self.0.len() {
+            self.0.resize(i + 1, 0);
+        }
+        self.0[i] |= 1 << bit;
+    }
 }
 
 impl Growth {
@@ -115,15 +143,21 @@ impl Growth {
         let mut counts = LocalAreaCounts::default();
         let mut q: Vec<u32> = Vec::new();
         let mut walks = Walks::default();
+        let mut done = Centres::default();
+        done.0.reserve(self.hierarchy.level_vertices.len() / 64 + 1);
         for &t in selected {
             // Make D(t) exist, then gather its leaves from t's fans: walked now if they are
-            // complete (the triangles are all the marking reads), else the closure first and
-            // the fans it leaves. (Listing the fans ahead in parallel, as the points are
-            // made, was slower on two threads than walking them here: `docs/algorithm.md`.)
-            let walked = walk_fans(&self.hierarchy, t, &mut walks);
+            // complete (the triangles are all the marking reads; those read before add
+            // nothing), else the closure first and the fans it leaves. (Listing the fans
+            // ahead in parallel, as the points are made, was slower on two threads than
+            // walking them here: `docs/algorithm.md`.)
+            let walked = walk_new_fans(&self.hierarchy, t, &done, &mut walks);
             if !walked && self.ensure_fans(t, &mut counts.closure) {
                 self.unmark(&q);
                 return (counts, true);
+            }
+            for &lv in &self.hierarchy.tris[t as usize].v {
+                done.insert(lv);
             }
             if !local_areas {
                 // Its children's fans are made by the closure if one of them is selected.
