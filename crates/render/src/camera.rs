@@ -239,8 +239,6 @@ impl RaySet for SampleRect<'_> {
         let rect = restrict_rect(
             self.rect,
             volume,
-            cam.eye,
-            cam.forward,
             false,
             |p| cam.project(p),
             |x, y| {

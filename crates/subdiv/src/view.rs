@@ -146,43 +146,43 @@ pub fn pixel_span(lo: f64, hi: f64, from: u32, to: u32, centres: bool) -> Option
     (first < last).then_some((first as u32, last as u32))
 }
 
-/// The part of `rect` whose rays can hit `volume`, for a camera looking along `forward`
-/// from `eye` that projects points to continuous pixel coordinates with `project`. With
-/// `centres`, a pixel's rays pass through its centre (`i + 0.5`); otherwise anywhere in
-/// `[i, i + 1)`. `None` if no ray hits: the volume is behind the camera plane, projects
-/// outside, or (for small rectangles) `hits(x, y)` is false for every pixel.
+/// The part of `rect` whose rays can hit `volume`, for a camera that projects points to
+/// continuous pixel coordinates with `project`, `None` for a point on or behind the plane
+/// through the eye across its view direction (where its rays start). With `centres`, a
+/// pixel's rays pass through its centre (`i + 0.5`); otherwise anywhere in `[i, i + 1)`.
+/// `None` if no ray hits: the volume is behind the camera plane, projects outside, or (for
+/// small rectangles) `hits(x, y)` is false for every pixel.
 pub fn restrict_rect(
     rect: Rect,
     volume: &BoundingVolume,
-    eye: DVec3,
-    forward: DVec3,
     centres: bool,
     project: impl Fn(DVec3) -> Option<(f64, f64)>,
     hits: impl Fn(u32, u32) -> bool,
 ) -> Option<Rect> {
-    let corners = volume.corners();
-    let depth = |c: &DVec3| (*c - eye).dot(forward);
-    if corners.iter().all(|c| depth(c) <= 0.0) {
-        return None; // every ray leaves the eye forwards
-    }
-    let mut r = rect;
-    if corners.iter().all(|c| depth(c) > 0.0) {
-        let (mut lx, mut ly, mut hx, mut hy) = (
-            f64::INFINITY,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::NEG_INFINITY,
-        );
-        for c in &corners {
-            let Some((x, y)) = project(*c) else {
-                return Some(rect); // at the eye plane: keep the whole rectangle
-            };
-            (lx, ly, hx, hy) = (lx.min(x), ly.min(y), hx.max(x), hy.max(y));
+    // Each corner projected once. Where the box crosses the camera plane, the whole
+    // rectangle is kept.
+    let (mut lx, mut ly, mut hx, mut hy) = (
+        f64::INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::NEG_INFINITY,
+    );
+    let mut behind = 0;
+    for c in volume.corners() {
+        match project(c) {
+            Some((x, y)) => (lx, ly, hx, hy) = (lx.min(x), ly.min(y), hx.max(x), hy.max(y)),
+            None => behind += 1,
         }
-        let (x0, x1) = pixel_span(lx, hx, rect.x0, rect.x1, centres)?;
-        let (y0, y1) = pixel_span(ly, hy, rect.y0, rect.y1, centres)?;
-        r = Rect { x0, y0, x1, y1 };
     }
+    let r = match behind {
+        8 => return None, // every ray leaves the eye forwards
+        0 => {
+            let (x0, x1) = pixel_span(lx, hx, rect.x0, rect.x1, centres)?;
+            let (y0, y1) = pixel_span(ly, hy, rect.y0, rect.y1, centres)?;
+            Rect { x0, y0, x1, y1 }
+        }
+        _ => rect,
+    };
     if r.len() > EXACT_TEST_MAX_PIXELS as usize {
         return Some(r);
     }
