@@ -34,7 +34,7 @@
 use glam::DVec3;
 
 use crate::fan::{Fan, Patch, PatchEdge};
-use crate::hierarchy::{Hierarchy, Tri, map3};
+use crate::hierarchy::{Hierarchy, Tri, map3, next3, prev3};
 use crate::recent_rings::RecentRings;
 use crate::scheme::Scheme;
 use crate::stencil;
@@ -160,7 +160,11 @@ pub(crate) fn loop_volume_recalling(
                 &fan.ring
             }
         };
-        ring.iter().for_each(|&lv| v.add(h.pos(lv)));
+        // The ring holds the two other corners, added already.
+        let (a, b) = (tri.v[next3(c)], tri.v[prev3(c)]);
+        ring.iter()
+            .filter(|&&lv| lv != a && lv != b)
+            .for_each(|&lv| v.add(h.pos(lv)));
     }
     Some(v.volume())
 }
