@@ -100,7 +100,8 @@ pub struct RefineStats {
     pub base_triangles: usize,
     /// Leaves with `P = 1` left unsplit because of `max_level`.
     pub held_at_max_level: usize,
-    /// Bytes held by the hierarchy.
+    /// Bytes held by the hierarchy (and, on more than one thread, the splits' table of
+    /// each triangle's place in the chunk of leaves whose points are made ahead).
     pub bytes: usize,
     /// Time spent evaluating `P` (bounding volumes, ray subsets, angles).
     #[cfg_attr(feature = "serde", serde(with = "secs"))]
@@ -297,7 +298,7 @@ impl AdaptiveRefiner {
         RefineStats {
             leaves: self.growth.leaves,
             deepest_level: h.deepest_level(),
-            bytes: h.bytes(),
+            bytes: self.growth.bytes(),
             base_triangles: h.base_count(),
             ..self.stats.clone()
         }

@@ -215,6 +215,7 @@ impl Growth {
         let size = if ahead > 0 { ahead } else { q.len().max(1) };
         for chunk in q.chunks(size) {
             if ahead > 0 {
+                self.place(chunk);
                 self.prepare(chunk, &mut points);
             }
             let mut run = Vec::new();

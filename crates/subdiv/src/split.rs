@@ -7,7 +7,6 @@
 
 use glam::DVec3;
 use rayon::prelude::*;
-use rustc_hash::FxHashMap;
 
 use crate::fan::{Fan, FanVertex, Patch, PatchEdge};
 use crate::hierarchy::{Hierarchy, LevelVertex, NONE, Sides, Tri, Vertex, map3};
@@ -41,6 +40,9 @@ pub(crate) struct Growth {
     pub(crate) by_neighbours: bool,
     /// How many leaves one at a time were split so ([`Growth::split_by_neighbours`]).
     pub(crate) split_by_neighbours: usize,
+    /// Per triangle, its index in the chunk last placed ([`Growth::place`]) if it was in
+    /// it; any number otherwise.
+    places: Vec<u32>,
 }
 
 /// The default [`Growth::prepare_chunk`]: large enough that a chunk keeps both threads busy
@@ -61,6 +63,7 @@ impl Growth {
             prepare_chunk: PREPARE_CHUNK,
             by_neighbours: true,
             split_by_neighbours: 0,
+            places: Vec::new(),
         }
     }
 
@@ -103,8 +106,20 @@ impl Growth {
         Some(self.grown(t))
     }
 
-    /// The points of the splits of `chunk`'s leaves, made in parallel from the hierarchy as
-    /// it is now, for [`Growth::split_run`] in `chunk`'s order: `None` for a triangle that
+    /// Notes each leaf's index in `chunk` for [`Growth::prepare`] (a table by triangle,
+    /// kept from chunk to chunk: only the chunk's own entries are read back).
+    pub(crate) fn place(&mut self, chunk: &[u32]) {
+        let n = self.hierarchy.tris.len();
+        if self.places.len() < n {
+            self.places.resize(n, 0);
+        }
+        for (i, &u) in chunk.iter().enumerate() {
+            self.places[u as usize] = i as u32;
+        }
+    }
+
+    /// The points of the splits of `chunk`'s leaves (placed by [`Growth::place`]), made in
+    /// parallel from the hierarchy as it is now, for [`Growth::split_run`] in `chunk`'s order: `None` for a triangle that
     /// is no leaf or whose fans are incomplete (its closure must split others first). A
     /// leaf's fans, once complete, are what they will be when its turn comes (splits only
     /// add finer triangles), so the points are those its serial split would make. The
@@ -112,7 +127,13 @@ impl Growth {
     /// `chunk` before it (that one's split will make the shared edge point).
     pub(crate) fn prepare(&self, chunk: &[u32], out: &mut Vec<Option<NextLevel>>) {
         let h = &self.hierarchy;
-        let order: FxHashMap<u32, usize> = chunk.iter().enumerate().map(|(i, &u)| (u, i)).collect();
+        // Where `n` lies in the chunk, if it does: `self.places` has each of the chunk's
+        // leaves at its index, and any number (stale, or for no leaf) elsewhere, which the
+        // chunk itself refutes (a leaf appears in `Q` once).
+        let place = |n: u32| {
+            let p = self.places.get(n as usize).map(|&p| p as usize)?;
+            (chunk.get(p) == Some(&n)).then_some(p)
+        };
         chunk
             .par_iter()
             .enumerate()
@@ -128,7 +149,7 @@ impl Growth {
                     shared[j].is_none()
                         && tri
                             .neighbour(j)
-                            .is_none_or(|(n, _)| order.get(&n).is_none_or(|&p| p > i))
+                            .is_none_or(|(n, _)| place(n).is_none_or(|p| p > i))
                 });
                 let made = map3(shared, |m| m.map(|m| h.pos(m)));
                 let by_neighbours = self.by_neighbours && h.scheme == Scheme::Loop;
@@ -153,6 +174,11 @@ impl Growth {
                 Some(s.points(h, tri, need, made))
             })
             .collect_into_vec(out);
+    }
+
+    /// The heap bytes of the hierarchy and of the table of places ([`Growth::place`]).
+    pub(crate) fn bytes(&self) -> usize {
+        self.hierarchy.bytes() + self.places.capacity() * size_of::<u32>()
     }
 
     /// The triangles made since the last call (or since the hierarchy was made), which the
