@@ -26,6 +26,7 @@
 //! | [`bounds`] | bounding volumes `B(t)` and their rule per scheme |
 //! | [`hierarchy`] | the adaptive hierarchy: triangles of mixed levels, level vertices, vertex identities, links, `validate()` |
 //! | [`predicate`] | `P`: angular size, ray subsets, leaf volumes, back-face culling |
+//! | `recent_rings` (private) | the rings a task of `P` read, recalled for the volumes of its later leaves |
 //! | [`image_error`] | the error criterion of `P`: geometric, shading and terminator bounds |
 //! | `local_area` (private) | `D(t)` and the existence rule's recursive closure |
 //! | `split` (private) | the split of one leaf |

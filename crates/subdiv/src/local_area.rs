@@ -81,6 +81,11 @@ fn walk_new_fans(h: &Hierarchy, t: u32, done: &Centres, walks: &mut Walks) -> bo
 struct Centres(Vec<u64>);
 
 impl Centres {
+    /// None yet, with room for `n` level vertices (more are made by the closure's splits).
+    fn for_vertices(n: usize) -> Self {
+        Self(Vec::with_capacity(n.div_ceil(64)))
+    }
+
     fn contains(&self, lv: u32) -> bool {
         let (i, bit) = ((lv / 64) as usize, lv % 64);
         self.0.get(i).is_some_and(|w| w >> bit & 1 == 1)
@@ -143,8 +148,7 @@ impl Growth {
         let mut counts = LocalAreaCounts::default();
         let mut q: Vec<u32> = Vec::new();
         let mut walks = Walks::default();
-        let mut done = Centres::default();
-        done.0.reserve(self.hierarchy.level_vertices.len() / 64 + 1);
+        let mut done = Centres::for_vertices(self.hierarchy.level_vertices.len());
         for &t in selected {
             // Make D(t) exist, then gather its leaves from t's fans: walked now if they are
             // complete (the triangles are all the marking reads; those read before add
@@ -215,7 +219,6 @@ impl Growth {
         let size = if ahead > 0 { ahead } else { q.len().max(1) };
         for chunk in q.chunks(size) {
             if ahead > 0 {
-                self.place(chunk);
                 self.prepare(chunk, &mut points);
             }
             let mut run = Vec::new();

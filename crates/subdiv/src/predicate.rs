@@ -578,8 +578,12 @@ impl<R: RaySet> Predicate<R> {
         big.par_iter()
             .map_init(
                 || {
-                    let rings = RecentRings::default();
-                    (Patch::default(), Vec::new(), Fan::default(), rings)
+                    (
+                        Patch::default(),
+                        Vec::new(),
+                        Fan::default(),
+                        RecentRings::default(),
+                    )
                 },
                 |(patch, scratch, fan, rings), &t| {
                     let tri = &h.tris[t as usize];

@@ -40,8 +40,8 @@ pub(crate) struct Growth {
     pub(crate) by_neighbours: bool,
     /// How many leaves one at a time were split so ([`Growth::split_by_neighbours`]).
     pub(crate) split_by_neighbours: usize,
-    /// Per triangle, its index in the chunk last placed ([`Growth::place`]) if it was in
-    /// it; any number otherwise.
+    /// Per triangle, its index in the chunk last prepared ([`Growth::prepare`]) if it was
+    /// in it; any number otherwise.
     places: Vec<u32>,
 }
 
@@ -106,9 +106,17 @@ impl Growth {
         Some(self.grown(t))
     }
 
-    /// Notes each leaf's index in `chunk` for [`Growth::prepare`] (a table by triangle,
-    /// kept from chunk to chunk: only the chunk's own entries are read back).
-    pub(crate) fn place(&mut self, chunk: &[u32]) {
+    /// The points of the splits of `chunk`'s leaves, made in parallel from the hierarchy as
+    /// it is now, for [`Growth::split_run`] in `chunk`'s order: `None` for a triangle that
+    /// is no leaf or whose fans are incomplete (its closure must split others first). A
+    /// leaf's fans, once complete, are what they will be when its turn comes (splits only
+    /// add finer triangles), so the points are those its serial split would make. The
+    /// limits are made for the edges whose neighbour is unsplit and is not a leaf of
+    /// `chunk` before it (that one's split will make the shared edge point).
+    pub(crate) fn prepare(&mut self, chunk: &[u32], out: &mut Vec<Option<NextLevel>>) {
+        // Each of the chunk's leaves at its index in a table by triangle, kept from chunk to
+        // chunk; any number (stale, or for no leaf) elsewhere, which the chunk itself
+        // refutes (a leaf appears in `Q` once).
         let n = self.hierarchy.tris.len();
         if self.places.len() < n {
             self.places.resize(n, 0);
@@ -116,22 +124,11 @@ impl Growth {
         for (i, &u) in chunk.iter().enumerate() {
             self.places[u as usize] = i as u32;
         }
-    }
-
-    /// The points of the splits of `chunk`'s leaves (placed by [`Growth::place`]), made in
-    /// parallel from the hierarchy as it is now, for [`Growth::split_run`] in `chunk`'s order: `None` for a triangle that
-    /// is no leaf or whose fans are incomplete (its closure must split others first). A
-    /// leaf's fans, once complete, are what they will be when its turn comes (splits only
-    /// add finer triangles), so the points are those its serial split would make. The
-    /// limits are made for the edges whose neighbour is unsplit and is not a leaf of
-    /// `chunk` before it (that one's split will make the shared edge point).
-    pub(crate) fn prepare(&self, chunk: &[u32], out: &mut Vec<Option<NextLevel>>) {
-        let h = &self.hierarchy;
-        // Where `n` lies in the chunk, if it does: `self.places` has each of the chunk's
-        // leaves at its index, and any number (stale, or for no leaf) elsewhere, which the
-        // chunk itself refutes (a leaf appears in `Q` once).
+        let this = &*self;
+        let h = &this.hierarchy;
+        // Where `n` lies in the chunk, if it does.
         let place = |n: u32| {
-            let p = self.places.get(n as usize).map(|&p| p as usize)?;
+            let p = this.places.get(n as usize).map(|&p| p as usize)?;
             (chunk.get(p) == Some(&n)).then_some(p)
         };
         chunk
@@ -152,7 +149,7 @@ impl Growth {
                             .is_none_or(|(n, _)| place(n).is_none_or(|p| p > i))
                 });
                 let made = map3(shared, |m| m.map(|m| h.pos(m)));
-                let by_neighbours = self.by_neighbours && h.scheme == Scheme::Loop;
+                let by_neighbours = this.by_neighbours && h.scheme == Scheme::Loop;
                 if let (true, Some(recent)) = (by_neighbours, s.recent.as_deref_mut()) {
                     let by_neighbours = NextLevel::of_neighbours(
                         h,
@@ -176,7 +173,7 @@ impl Growth {
             .collect_into_vec(out);
     }
 
-    /// The heap bytes of the hierarchy and of the table of places ([`Growth::place`]).
+    /// The heap bytes of the hierarchy and of the table of places ([`Growth::prepare`]).
     pub(crate) fn bytes(&self) -> usize {
         self.hierarchy.bytes() + self.places.capacity() * size_of::<u32>()
     }
