@@ -149,9 +149,10 @@ impl Growth {
                             .is_none_or(|(n, _)| place(n).is_none_or(|p| p > i))
                 });
                 let made = map3(shared, |m| m.map(|m| h.pos(m)));
-                let by_neighbours = this.by_neighbours && h.scheme == Scheme::Loop;
-                if let (true, Some(recent)) = (by_neighbours, s.recent.as_deref_mut()) {
-                    let by_neighbours = NextLevel::of_neighbours(
+                if this.by_neighbours
+                    && h.scheme == Scheme::Loop
+                    && let Some(recent) = s.recent.as_deref_mut()
+                    && let Some(points) = NextLevel::of_neighbours(
                         h,
                         u,
                         tri,
@@ -160,10 +161,9 @@ impl Growth {
                         recent,
                         &mut s.fan,
                         &mut s.scratch,
-                    );
-                    if by_neighbours.is_some() {
-                        return by_neighbours;
-                    }
+                    )
+                {
+                    return Some(points);
                 }
                 if !s.patch.gather(h, u) {
                     return None;
